@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(swingspin
+  VERSION 0.1.0
+  DESCRIPTION "Quaternion analysis of anatomical movement, and a rig that drives a shoulder model"
+  LANGUAGES CXX)
+
+# Options ------------------------------------------------------------------
+option(SWINGSPIN_WERROR "Treat compiler warnings as errors" OFF)
+option(SWINGSPIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SWINGSPIN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SWINGSPIN_BUILD_BENCHMARKS "Build the Google Benchmark programs (not part of the tests)" ON)
+option(SWINGSPIN_LINT_TESTS "Register the format and clang-tidy checks as tests" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Every executable lands in build/bin (the CLI is build/bin/swingspin).
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+find_program(SWINGSPIN_CCACHE ccache)
+if(SWINGSPIN_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SWINGSPIN_CCACHE})
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(SwingspinTargets)
+
+# Dependencies (Debian 12 packages; tools/setup installs them) --------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+# Hardware libraries, found now so that a missing one shows at configure time;
+# the drivers layer links them.
+pkg_check_modules(LIBSERIALPORT REQUIRED IMPORTED_TARGET libserialport)
+pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
+pkg_check_modules(LIBGPIODCXX REQUIRED IMPORTED_TARGET libgpiodcxx)
+
+add_subdirectory(core)
+add_subdirectory(drivers)
+add_subdirectory(sim)
+add_subdirectory(apps)
+
+if(SWINGSPIN_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,15 @@
+# apps: the `swingspin` command line.
+
+# The frames subcommand as a library, so tests can drive it in process.
+add_library(swingspin_frames_cli
+  swingspin/frames_json.cpp
+  swingspin/frames_cmd.cpp)
+add_library(swingspin::frames_cli ALIAS swingspin_frames_cli)
+target_include_directories(swingspin_frames_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(swingspin_frames_cli PUBLIC swingspin::core nlohmann_json::nlohmann_json)
+swingspin_target_defaults(swingspin_frames_cli)
+
+add_executable(swingspin swingspin/main.cpp)
+target_link_libraries(swingspin PRIVATE swingspin::frames_cli CLI11::CLI11)
+swingspin_target_defaults(swingspin)
+install(TARGETS swingspin RUNTIME DESTINATION bin)

@@ -1,0 +1,107 @@
+// swingspin: the command line of the rig.
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "frames_cmd.hpp"
+#include "swingspin/core/angles.hpp"
+
+namespace {
+
+constexpr const char* kFramesFooter = R"(
+Each subcommand reads one JSON object per line (standard input, or FILE) and
+writes one JSON object per line, flushed at once, so it can be driven through a
+pipe. Quaternions are [w, x, y, z] (w first), vectors [x, y, z], angles in
+degrees. A rotation is {"quaternion": [w,x,y,z]} or {"axis": [x,y,z],
+"angle_deg": a}; a frame is {"F1": v, "F2": v, "F3": v}. A bad line answers
+{"error": {"code": ..., "message": ..., "line": n}} and the rest go on.
+Exit status: 0 all lines ok, 1 some line failed, 2 usage error.
+
+Examples (the essay's worked examples):
+  echo '{"beta": [0,1,0], "alpha": [1,0,0]}' | swingspin frames ratio
+      -> the quaternion k: [0,0,0,1], angle 90
+  echo '{"rotation": {"axis": [1,1,0], "angle_deg": 180},
+         "framed_vector": {"E": [2,0,0], "F1": [1,0,0], "F2": [0,1,0], "F3": [0,0,1]}}' \
+    | tr -d '\n' | swingspin frames rotate
+  echo '{"from": {"F1": [1,0,0], "F2": [0,1,0], "F3": [0,0,1]},
+         "to":   {"F1": [0,1,0], "F2": [0,0,1], "F3": [1,0,0]}}' \
+    | tr -d '\n' | swingspin frames solve
+      -> rotation (1 + i + j + k)/2, 120 degrees about (i + j + k)/sqrt 3
+)";
+
+struct FramesSub {
+  swingspin::cli::FramesOp op;
+  const char* name;
+  const char* help;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "swingspin: quaternion analysis of anatomical movement, and a rig that drives a "
+      "servo-actuated teaching model of the shoulder."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("swingspin 0.1.0"));
+
+  CLI::App* frames = app.add_subcommand(
+      "frames", "The quaternion core on JSON lines: rotate, ratio, decompose, solve.");
+  frames->require_subcommand(1);
+  frames->footer(kFramesFooter);
+  double kind_tolerance_deg = swingspin::rad_to_deg(swingspin::kKindToleranceRad);
+  frames
+      ->add_option("--kind-tolerance-deg", kind_tolerance_deg,
+                   "Swing or spin angles at or below this count as zero when naming the "
+                   "kind of rotation")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+
+  const FramesSub subs[] = {
+      {swingspin::cli::FramesOp::rotate, "rotate",
+       "Turn a framed vector by Euler's formula S' = R S R^-1, about the origin or the axis "
+       "through \"center\". In: {\"rotation\": R, \"framed_vector\": {\"L\",\"E\",\"F1\","
+       "\"F2\",\"F3\"}, \"center\": v?}"},
+      {swingspin::cli::FramesOp::ratio, "ratio",
+       "The ratio of two vectors q = beta * alpha^-1: tensor, angle and axis. In: "
+       "{\"beta\": v, \"alpha\": v}"},
+      {swingspin::cli::FramesOp::decompose, "decompose",
+       "Split a rotation, relative to an axis, into a swing of the axis followed by a spin "
+       "about its image (rotation = spin * swing). In: {\"rotation\": R, \"axis\": v}"},
+      {swingspin::cli::FramesOp::solve, "solve",
+       "The rotation carrying one frame onto another, derived as a swing of one frame axis "
+       "then a spin about its image; a least-squares best fit for frames that are not "
+       "congruent. In: {\"from\": FRAME, \"to\": FRAME, \"axis\": \"F1\"|\"F2\"|\"F3\"?}"},
+  };
+  std::string input_path = "-";
+  swingspin::cli::FramesOp chosen = swingspin::cli::FramesOp::rotate;
+  for (const FramesSub& s : subs) {
+    CLI::App* sub = frames->add_subcommand(s.name, s.help);
+    sub->add_option("FILE", input_path, "Read requests from FILE instead of standard input")
+        ->capture_default_str();
+    sub->footer(kFramesFooter);
+    sub->callback([&chosen, op = s.op] { chosen = op; });
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  swingspin::cli::FramesOptions options;
+  options.kind_tolerance_rad = swingspin::deg_to_rad(kind_tolerance_deg);
+  std::ios::sync_with_stdio(false);
+  if (input_path == "-") {
+    return swingspin::cli::run_frames(chosen, std::cin, std::cout, options);
+  }
+  std::ifstream file(input_path);
+  if (!file) {
+    std::cerr << "swingspin frames: cannot open " << input_path << "\n";
+    return 2;
+  }
+  return swingspin::cli::run_frames(chosen, file, std::cout, options);
+}

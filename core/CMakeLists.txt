@@ -1,0 +1,16 @@
+# swingspin::core: the quaternion analysis of the essay, pure math, Eigen only.
+add_library(swingspin_core
+  src/box.cpp
+  src/error.cpp
+  src/frame_solve.cpp
+  src/framed_vector.cpp
+  src/quaternion.cpp
+  src/rotation.cpp
+  src/swing_spin.cpp)
+add_library(swingspin::core ALIAS swingspin_core)
+target_include_directories(swingspin_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(swingspin_core PUBLIC Eigen3::Eigen)
+target_compile_features(swingspin_core PUBLIC cxx_std_20)
+swingspin_target_defaults(swingspin_core)

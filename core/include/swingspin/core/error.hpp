@@ -1,0 +1,38 @@
+// Errors of the core: input and device faults, carried in a Result.
+//
+// Three error channels are kept apart in swingspin: programmer errors are
+// asserts, faults of input or devices are an ErrorCode (stable numbers: the
+// same numbers go on the wire and into files) carried in a Result, and "no
+// value yet" is std::optional.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace swingspin {
+
+/// Stable error numbers. Never renumber; append new codes at the end.
+enum class ErrorCode : std::uint8_t {
+  parse = 1,           ///< not JSON, wrong shape, or an unparsable value
+  non_finite = 2,      ///< NaN or infinity in input or in a computed result
+  zero_length = 3,     ///< a zero vector or zero quaternion where a direction is needed
+  coplanar_frame = 4,  ///< the three frame vectors are (nearly) coplanar
+  reflection = 5,      ///< two frames differ in handedness: no rotation maps one onto the other
+  unknown_axis = 6,    ///< a frame axis name other than F1, F2, F3
+  not_unit = 7,        ///< a rotation quaternion that is not unit within tolerance
+  duplicate_name = 8,  ///< a name given twice where names must be unique (boxes)
+  not_found = 9,       ///< a name that does not exist
+  not_rotation = 10,   ///< a matrix that is not a proper rotation
+};
+
+/// The contract's name of a code (e.g. "coplanar_frame").
+std::string_view to_string(ErrorCode code) noexcept;
+
+/// An error: what went wrong (code) and where (message, for a person).
+struct Error {
+  ErrorCode code;
+  std::string message;
+};
+
+}  // namespace swingspin

@@ -1,0 +1,78 @@
+// The rotation between two frames (essay, "Derivation of the Rotation
+// Quaternion Given the Initial and Final Frames of Reference").
+//
+// Exact path (congruent frames): the essay's derivation.
+//  1. Swing: R_SW carries the chosen axis Fk to its image Fk' (the rotation
+//     quaternion of the ratio Fk' / Fk, as Rotation::between).
+//  2. The intermediate frame F_i = R_SW F R_SW^-1 (Euler's formula).
+//  3. Spin: R_SP turns about Fk' so that the next axis of F_i (F2 after F1,
+//     F3 after F2, F1 after F3) meets its final direction. The essay takes
+//     the ratio F2' / F2_i; that is the same spin when F2 is perpendicular
+//     to Fk. For frames that are not orthogonal the two vectors are first
+//     projected on the plane perpendicular to Fk', which keeps R_SP a spin
+//     about Fk'.
+//  4. R = R_SP * R_SW.
+//  When Fk' = -Fk (a half-turn swing), R is found the same way from another
+//  axis and then split by decompose(), whose half-turn rule applies.
+//
+// Best fit (frames that are not congruent, e.g. measured): the rotation
+// minimising sum |R a_i - b_i|^2 over the three axes (Wahba's problem),
+// solved as Markley's SVD method (F. L. Markley, "Attitude determination
+// using vector observations and the singular value decomposition", J.
+// Astronaut. Sci. 36(3), 1988): with B = sum b_i a_i^T = U S V^T,
+// R = U diag(1, 1, det U det V) V^T. When det B > 0 that R is the orthogonal
+// polar factor of B, computed here by Higham's scaled Newton iteration
+// (N. J. Higham, "Computing the polar decomposition - with applications",
+// SIAM J. Sci. Stat. Comput. 7(4), 1986); otherwise by Eigen's JacobiSVD.
+//
+// Congruence: the Gram matrices of the two frames (all lengths and
+// mutual dot products) agree within kCongruenceTolerance times the largest
+// squared length.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "swingspin/core/framed_vector.hpp"
+#include "swingspin/core/result.hpp"
+#include "swingspin/core/rotation.hpp"
+#include "swingspin/core/swing_spin.hpp"
+
+namespace swingspin {
+
+inline constexpr double kCongruenceTolerance = 1e-9;
+
+struct BestFit {
+  Rotation rotation;
+  /// sqrt(mean over i of |R a_i - b_i|^2), in the vectors' units.
+  double residual_rms;
+};
+
+/// Wahba's problem over the columns of `from` and `to` (equal weights).
+/// Precondition: same number of columns, at least 2, finite. Returns
+/// zero_length when the vectors do not fix a rotation (B of rank < 2).
+Result<BestFit> best_fit_rotation(const Eigen::Ref<const Eigen::Matrix3Xd>& from,
+                                  const Eigen::Ref<const Eigen::Matrix3Xd>& to);
+
+struct FrameSolution {
+  Rotation rotation;     ///< canonical; carries `from` onto `to`
+  SwingSpin swing_spin;  ///< relative to the chosen axis of `from`
+  Frame intermediate;    ///< the frame after the swing alone (F_i)
+  bool exact;            ///< the frames were congruent
+  double residual_rms;   ///< as BestFit (about 1e-16 when exact)
+};
+
+struct SolveOptions {
+  FrameAxis axis = FrameAxis::F1;
+  double congruence_tolerance = kCongruenceTolerance;
+};
+
+/// The rotation carrying frame `from` onto frame `to`. Errors: those of
+/// check_frame (naming "from" or "to"), and reflection when the frames
+/// differ in handedness.
+Result<FrameSolution> solve_frames(const Frame& from, const Frame& to,
+                                   const SolveOptions& options = {});
+
+/// Whether two valid frames are congruent (same lengths and angles).
+bool congruent(const Frame& a, const Frame& b, double tolerance = kCongruenceTolerance) noexcept;
+
+}  // namespace swingspin

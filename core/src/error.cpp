@@ -1,0 +1,31 @@
+#include "swingspin/core/error.hpp"
+
+namespace swingspin {
+
+std::string_view to_string(ErrorCode code) noexcept {
+  switch (code) {
+    case ErrorCode::parse:
+      return "parse";
+    case ErrorCode::non_finite:
+      return "non_finite";
+    case ErrorCode::zero_length:
+      return "zero_length";
+    case ErrorCode::coplanar_frame:
+      return "coplanar_frame";
+    case ErrorCode::reflection:
+      return "reflection";
+    case ErrorCode::unknown_axis:
+      return "unknown_axis";
+    case ErrorCode::not_unit:
+      return "not_unit";
+    case ErrorCode::duplicate_name:
+      return "duplicate_name";
+    case ErrorCode::not_found:
+      return "not_found";
+    case ErrorCode::not_rotation:
+      return "not_rotation";
+  }
+  return "unknown";
+}
+
+}  // namespace swingspin

@@ -1,0 +1,183 @@
+#include "swingspin/core/frame_solve.hpp"
+
+#include <cmath>
+#include <string>
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include "swingspin/core/swing_spin_detail.hpp"
+
+namespace swingspin {
+namespace {
+
+FrameAxis next_axis(FrameAxis k) noexcept {
+  switch (k) {
+    case FrameAxis::F1:
+      return FrameAxis::F2;
+    case FrameAxis::F2:
+      return FrameAxis::F3;
+    case FrameAxis::F3:
+      break;
+  }
+  return FrameAxis::F1;
+}
+
+double residual_rms(const Rotation& r, const Eigen::Ref<const Eigen::Matrix3Xd>& from,
+                    const Eigen::Ref<const Eigen::Matrix3Xd>& to) noexcept {
+  const Eigen::Matrix3d m = r.matrix();
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < from.cols(); ++i) {
+    sum += (m * from.col(i) - to.col(i)).squaredNorm();
+  }
+  return std::sqrt(sum / static_cast<double>(from.cols()));
+}
+
+/// The essay's derivation with swing axis k: the swing of Fk onto Fk', then
+/// the spin about Fk' that brings the next axis home.
+struct Derivation {
+  Rotation swing;
+  Eigen::Vector3d b;  // unit Fk'
+  double spin_angle_rad;
+  Rotation rotation;  // spin * swing
+};
+
+Derivation derive(const Frame& from, const Frame& to, FrameAxis k) noexcept {
+  // Inputs are validated frames, so between() cannot fail.
+  const Rotation swing = Rotation::between(from.axis(k), to.axis(k)).value();
+  const Eigen::Vector3d b = to.axis(k).normalized();
+  const FrameAxis m = next_axis(k);
+  const Eigen::Vector3d intermediate_m = swing.apply(from.axis(m));
+  const Eigen::Vector3d p_i = intermediate_m - intermediate_m.dot(b) * b;
+  const Eigen::Vector3d p_t = to.axis(m) - to.axis(m).dot(b) * b;
+  const double spin_angle = std::atan2(b.dot(p_i.cross(p_t)), p_i.dot(p_t));
+  const Rotation spin = Rotation::from_unit_axis_angle(b, spin_angle);
+  return {swing, b, spin_angle, spin * swing};
+}
+
+Eigen::Matrix3d polar_factor_newton(const Eigen::Matrix3d& b) noexcept {
+  // Higham (1986), eq. (3.1) with the Frobenius-norm scaling of sec. 3.
+  // Quadratic convergence; the scaling is dropped once the iterate is
+  // close, as Higham advises.
+  Eigen::Matrix3d x = b;
+  bool scale = true;
+  for (int iter = 0; iter < 40; ++iter) {
+    const Eigen::Matrix3d x_inv_t = x.inverse().transpose();
+    double gamma = 1.0;
+    if (scale) {
+      gamma = std::sqrt(std::sqrt(x_inv_t.squaredNorm() / x.squaredNorm()));
+    }
+    const Eigen::Matrix3d next = 0.5 * (gamma * x + x_inv_t / gamma);
+    const double delta = (next - x).norm();
+    x = next;
+    if (delta < 1e-2) {
+      scale = false;
+    }
+    if (delta <= 1e-15) {
+      break;
+    }
+  }
+  return x;
+}
+
+}  // namespace
+
+Result<BestFit> best_fit_rotation(const Eigen::Ref<const Eigen::Matrix3Xd>& from,
+                                  const Eigen::Ref<const Eigen::Matrix3Xd>& to) {
+  const Eigen::Matrix3d b = to * from.transpose();
+  if (!b.allFinite()) {
+    return Error{ErrorCode::non_finite, "best fit: vectors overflow"};
+  }
+  const double b_norm = b.norm();
+  const double det = b.determinant();
+  Eigen::Matrix3d r;
+  // A positive, well-conditioned det B: the polar factor is the answer.
+  if (det > 1e-9 * b_norm * b_norm * b_norm) {
+    r = polar_factor_newton(b);
+  } else {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Vector3d sigma = svd.singularValues();
+    if (!(sigma(1) > 1e-12 * sigma(0))) {
+      return Error{ErrorCode::zero_length,
+                   "best fit: the vectors are (nearly) collinear and do not fix a rotation"};
+    }
+    const double d = (svd.matrixU() * svd.matrixV().transpose()).determinant() > 0.0 ? 1.0 : -1.0;
+    r = svd.matrixU() * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * svd.matrixV().transpose();
+  }
+  const Rotation rotation = Rotation::from_unit(Eigen::Quaterniond(r).normalized()).canonical();
+  return BestFit{rotation, residual_rms(rotation, from, to)};
+}
+
+bool congruent(const Frame& a, const Frame& b, double tolerance) noexcept {
+  const Eigen::Matrix3d ma = a.matrix();
+  const Eigen::Matrix3d mb = b.matrix();
+  const Eigen::Matrix3d ga = ma.transpose() * ma;
+  const Eigen::Matrix3d gb = mb.transpose() * mb;
+  const double scale = std::max(ga.diagonal().maxCoeff(), gb.diagonal().maxCoeff());
+  return (ga - gb).cwiseAbs().maxCoeff() <= tolerance * scale;
+}
+
+Result<FrameSolution> solve_frames(const Frame& from, const Frame& to,
+                                   const SolveOptions& options) {
+  auto check_from = check_frame(from, "from");
+  if (!check_from) {
+    return check_from.error();
+  }
+  auto check_to = check_frame(to, "to");
+  if (!check_to) {
+    return check_to.error();
+  }
+  if (check_from->right_handed != check_to->right_handed) {
+    return Error{ErrorCode::reflection, std::string("frames differ in handedness (from is ") +
+                                            (check_from->right_handed ? "right" : "left") +
+                                            "-handed, to is " +
+                                            (check_to->right_handed ? "right" : "left") +
+                                            "-handed): only a reflection maps one onto the other"};
+  }
+  const FrameAxis k = options.axis;
+  const Eigen::Vector3d a = from.axis(k).normalized();
+  const Eigen::Matrix3d m_from = from.matrix();
+  const Eigen::Matrix3d m_to = to.matrix();
+
+  if (!congruent(from, to, options.congruence_tolerance)) {
+    auto fit = best_fit_rotation(m_from, m_to);
+    if (!fit) {
+      return fit.error();
+    }
+    auto split = decompose(fit->rotation, a);
+    if (!split) {
+      return split.error();
+    }
+    return FrameSolution{fit->rotation, *split, from.rotated(split->swing), false,
+                         fit->residual_rms};
+  }
+
+  const Eigen::Vector3d b = to.axis(k).normalized();
+  if (a.dot(b) < -1.0 + 1e-10) {
+    // A half-turn swing of Fk: its axis is not fixed by Fk alone. Derive R
+    // through the axis that is least reversed, then split it by decompose's
+    // half-turn rule.
+    FrameAxis best = k;
+    double best_dot = -2.0;
+    for (const FrameAxis j : {FrameAxis::F1, FrameAxis::F2, FrameAxis::F3}) {
+      const double d = from.axis(j).normalized().dot(to.axis(j).normalized());
+      if (d > best_dot) {
+        best_dot = d;
+        best = j;
+      }
+    }
+    const Rotation r = derive(from, to, best).rotation.canonical();
+    auto split = decompose(r, a);
+    if (!split) {
+      return split.error();
+    }
+    return FrameSolution{r, *split, from.rotated(split->swing), true,
+                         residual_rms(r, m_from, m_to)};
+  }
+  const Derivation d = derive(from, to, k);
+  const Rotation r = d.rotation.canonical();
+  return FrameSolution{r, detail::make_swing_spin(d.swing, a, d.b, d.spin_angle_rad),
+                       from.rotated(d.swing), true, residual_rms(r, m_from, m_to)};
+}
+
+}  // namespace swingspin

@@ -1,0 +1,131 @@
+#include "swingspin/core/framed_vector.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace swingspin {
+
+Result<FrameAxis> parse_frame_axis(std::string_view name) {
+  if (name == "F1") {
+    return FrameAxis::F1;
+  }
+  if (name == "F2") {
+    return FrameAxis::F2;
+  }
+  if (name == "F3") {
+    return FrameAxis::F3;
+  }
+  return Error{ErrorCode::unknown_axis,
+               "unknown frame axis \"" + std::string(name) + "\" (expected F1, F2 or F3)"};
+}
+
+std::string_view to_string(FrameAxis axis) noexcept {
+  switch (axis) {
+    case FrameAxis::F1:
+      return "F1";
+    case FrameAxis::F2:
+      return "F2";
+    case FrameAxis::F3:
+      return "F3";
+  }
+  return "F?";
+}
+
+const Eigen::Vector3d& Frame::axis(FrameAxis a) const noexcept {
+  switch (a) {
+    case FrameAxis::F1:
+      return F1;
+    case FrameAxis::F2:
+      return F2;
+    case FrameAxis::F3:
+      break;
+  }
+  return F3;
+}
+
+Eigen::Vector3d& Frame::axis(FrameAxis a) noexcept {
+  return const_cast<Eigen::Vector3d&>(std::as_const(*this).axis(a));
+}
+
+Eigen::Matrix3d Frame::matrix() const noexcept {
+  Eigen::Matrix3d m;
+  m.col(0) = F1;
+  m.col(1) = F2;
+  m.col(2) = F3;
+  return m;
+}
+
+Frame Frame::rotated(const Rotation& r) const noexcept {
+  return {r.apply(F1), r.apply(F2), r.apply(F3)};
+}
+
+double Frame::triple_product() const noexcept {
+  return F1.dot(F2.cross(F3));
+}
+
+Result<FrameCheck> check_frame(const Frame& frame, std::string_view where) {
+  const std::string prefix = where.empty() ? std::string() : std::string(where) + ".";
+  for (const FrameAxis a : {FrameAxis::F1, FrameAxis::F2, FrameAxis::F3}) {
+    const Eigen::Vector3d& v = frame.axis(a);
+    if (!v.allFinite()) {
+      return Error{ErrorCode::non_finite, prefix + std::string(to_string(a)) + " is not finite"};
+    }
+    if (v.isZero(0.0)) {
+      return Error{ErrorCode::zero_length,
+                   prefix + std::string(to_string(a)) + " is the zero vector"};
+    }
+  }
+  const double lengths = frame.F1.norm() * frame.F2.norm() * frame.F3.norm();
+  const double triple = frame.triple_product();
+  if (!std::isfinite(lengths) || !std::isfinite(triple)) {
+    return Error{
+        ErrorCode::non_finite,
+        (where.empty() ? std::string("frame") : std::string(where)) + ": vector lengths overflow"};
+  }
+  const double non_coplanarity = std::abs(triple) / lengths;
+  if (!(non_coplanarity > kCoplanarTolerance)) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3g", non_coplanarity);
+    return Error{ErrorCode::coplanar_frame,
+                 (where.empty() ? std::string("frame") : std::string(where)) +
+                     ": F1, F2, F3 are coplanar (|F1.(F2xF3)|/(|F1||F2||F3|) = " + buf + ")"};
+  }
+  return FrameCheck{non_coplanarity, triple > 0.0};
+}
+
+Result<FrameCheck> check_framed_vector(const FramedVector& fv, std::string_view where) {
+  const std::string prefix = where.empty() ? std::string() : std::string(where) + ".";
+  if (!fv.L.allFinite()) {
+    return Error{ErrorCode::non_finite, prefix + "L is not finite"};
+  }
+  if (!fv.E.allFinite()) {
+    return Error{ErrorCode::non_finite, prefix + "E is not finite"};
+  }
+  return check_frame(fv.F, where);
+}
+
+FramedVector FramedVector::rotated(const Rotation& r) const noexcept {
+  return {r.apply(L), r.apply(E), F.rotated(r)};
+}
+
+FramedVector FramedVector::rotated_about(const Rotation& r,
+                                         const Eigen::Vector3d& center) const noexcept {
+  return {center + r.apply(L - center), r.apply(E), F.rotated(r)};
+}
+
+FramedVector FramedVector::translated(const Eigen::Vector3d& offset) const noexcept {
+  return {L + offset, E, F};
+}
+
+FramedVector FramedVector::rescaled(double factor) const noexcept {
+  return {L, factor * E, F};
+}
+
+FramedVector FramedVector::rescaled_along_frame(const Eigen::Vector3d& factors) const noexcept {
+  const Eigen::Matrix3d m = F.matrix();
+  const Eigen::Vector3d components = m.partialPivLu().solve(E);
+  return {L, m * factors.cwiseProduct(components), F};
+}
+
+}  // namespace swingspin
