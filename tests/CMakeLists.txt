@@ -1,1 +1,48 @@
 include(GoogleTest)
+
+# One GoogleTest binary per area; each test case is its own CTest test.
+function(swingspin_gtest name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  swingspin_target_defaults(${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_PREFIX "${name}.")
+endfunction()
+
+# The essay's worked examples, one named test each.
+swingspin_gtest(core_essay_tests core/essay_examples_test.cpp)
+target_link_libraries(core_essay_tests PRIVATE swingspin::core)
+
+# Unit tests of the quaternion algebra, rotations, framed vectors and boxes.
+swingspin_gtest(core_unit_tests
+  core/quaternion_test.cpp
+  core/rotation_test.cpp
+  core/framed_vector_test.cpp
+  core/box_test.cpp)
+target_link_libraries(core_unit_tests PRIVATE swingspin::core)
+
+# Seeded property tests against independent matrix references.
+swingspin_gtest(core_property_tests
+  core/property_test.cpp
+  core/swing_spin_test.cpp
+  core/frame_solve_test.cpp)
+target_link_libraries(core_property_tests PRIVATE swingspin::core)
+
+# `swingspin frames` in process, and the binary through a pipe.
+swingspin_gtest(frames_cli_tests apps/frames_cli_test.cpp)
+target_link_libraries(frames_cli_tests PRIVATE swingspin::frames_cli)
+add_test(NAME frames_cli_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/frames_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR}/examples)
+
+if(SWINGSPIN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+if(SWINGSPIN_LINT_TESTS)
+  add_test(NAME lint.format COMMAND ${PROJECT_SOURCE_DIR}/tools/format-check
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  add_test(NAME lint.clang_tidy COMMAND ${PROJECT_SOURCE_DIR}/tools/tidy-check ${PROJECT_BINARY_DIR}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(lint.clang_tidy PROPERTIES TIMEOUT 1200)
+endif()
