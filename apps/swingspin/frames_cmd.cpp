@@ -14,7 +14,7 @@ Result<json> rotate(const json& req) {
     return s.error();
   }
   if (!req.contains("rotation") || !req.contains("framed_vector")) {
-    return Error{ErrorCode::parse, "rotate needs \"rotation\" and \"framed_vector\""};
+    return Error{ErrorCode::parse, R"(rotate needs "rotation" and "framed_vector")"};
   }
   auto r = rotation_from_json(req["rotation"], "rotation");
   if (!r) {
@@ -45,7 +45,7 @@ Result<json> ratio_of(const json& req) {
     return s.error();
   }
   if (!req.contains("beta") || !req.contains("alpha")) {
-    return Error{ErrorCode::parse, "ratio needs \"beta\" and \"alpha\""};
+    return Error{ErrorCode::parse, R"(ratio needs "beta" and "alpha")"};
   }
   auto beta = vector_from_json(req["beta"], "beta");
   if (!beta) {
@@ -83,7 +83,7 @@ Result<json> decompose_of(const json& req, const FramesOptions& options) {
     return s.error();
   }
   if (!req.contains("rotation") || !req.contains("axis")) {
-    return Error{ErrorCode::parse, "decompose needs \"rotation\" and \"axis\""};
+    return Error{ErrorCode::parse, R"(decompose needs "rotation" and "axis")"};
   }
   auto r = rotation_from_json(req["rotation"], "rotation");
   if (!r) {
@@ -105,12 +105,12 @@ Result<json> solve_of(const json& req, const FramesOptions& options) {
     return s.error();
   }
   if (!req.contains("from") || !req.contains("to")) {
-    return Error{ErrorCode::parse, "solve needs \"from\" and \"to\" frames"};
+    return Error{ErrorCode::parse, R"(solve needs "from" and "to" frames)"};
   }
   SolveOptions solve_options;
   if (req.contains("axis")) {
     if (!req["axis"].is_string()) {
-      return Error{ErrorCode::unknown_axis, "axis must be \"F1\", \"F2\" or \"F3\""};
+      return Error{ErrorCode::unknown_axis, R"(axis must be "F1", "F2" or "F3")"};
     }
     auto axis = parse_frame_axis(req["axis"].get<std::string>());
     if (!axis) {

@@ -49,7 +49,7 @@ Status expect_object(const json& j, std::initializer_list<std::string_view> allo
         list += (list.empty() ? "" : ", ") + std::string(a);
       }
       return Error{ErrorCode::parse,
-                   "unknown field \"" + name(where, item.key()) + "\" (expected " + list + ")"};
+                   R"(unknown field ")" + name(where, item.key()) + R"(" (expected )" + list + ")"};
     }
   }
   return {};
@@ -80,8 +80,8 @@ Result<Rotation> rotation_from_json(const json& j, std::string_view where) {
   if (q != nullptr) {
     if (axis != nullptr || angle != nullptr) {
       return Error{ErrorCode::parse, std::string(where) +
-                                         ": give either \"quaternion\" or \"axis\" with "
-                                         "\"angle_deg\", not both"};
+                                         R"(: give either "quaternion" or "axis" with )"
+                                         R"("angle_deg", not both)"};
     }
     const std::string qname = name(where, "quaternion");
     if (!q->is_array() || q->size() != 4) {
@@ -104,7 +104,7 @@ Result<Rotation> rotation_from_json(const json& j, std::string_view where) {
   if (axis == nullptr || angle == nullptr) {
     return Error{ErrorCode::parse,
                  std::string(where) +
-                     " needs \"quaternion\": [w,x,y,z], or \"axis\": [x,y,z] and \"angle_deg\""};
+                     R"( needs "quaternion": [w,x,y,z], or "axis": [x,y,z] and "angle_deg")"};
   }
   auto ax = vector_from_json(*axis, name(where, "axis"));
   if (!ax) {

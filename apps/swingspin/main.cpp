@@ -1,4 +1,5 @@
 // swingspin: the command line of the rig.
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -59,22 +60,22 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
 
-  const FramesSub subs[] = {
+  const std::array<FramesSub, 4> subs{{
       {swingspin::cli::FramesOp::rotate, "rotate",
        "Turn a framed vector by Euler's formula S' = R S R^-1, about the origin or the axis "
-       "through \"center\". In: {\"rotation\": R, \"framed_vector\": {\"L\",\"E\",\"F1\","
-       "\"F2\",\"F3\"}, \"center\": v?}"},
+       R"(through "center". In: {"rotation": R, "framed_vector": {"L","E","F1",)"
+       R"("F2","F3"}, "center": v?})"},
       {swingspin::cli::FramesOp::ratio, "ratio",
        "The ratio of two vectors q = beta * alpha^-1: tensor, angle and axis. In: "
-       "{\"beta\": v, \"alpha\": v}"},
+       R"({"beta": v, "alpha": v})"},
       {swingspin::cli::FramesOp::decompose, "decompose",
        "Split a rotation, relative to an axis, into a swing of the axis followed by a spin "
-       "about its image (rotation = spin * swing). In: {\"rotation\": R, \"axis\": v}"},
+       R"(about its image (rotation = spin * swing). In: {"rotation": R, "axis": v})"},
       {swingspin::cli::FramesOp::solve, "solve",
        "The rotation carrying one frame onto another, derived as a swing of one frame axis "
        "then a spin about its image; a least-squares best fit for frames that are not "
-       "congruent. In: {\"from\": FRAME, \"to\": FRAME, \"axis\": \"F1\"|\"F2\"|\"F3\"?}"},
-  };
+       R"(congruent. In: {"from": FRAME, "to": FRAME, "axis": "F1"|"F2"|"F3"?})"},
+  }};
   std::string input_path = "-";
   swingspin::cli::FramesOp chosen = swingspin::cli::FramesOp::rotate;
   for (const FramesSub& s : subs) {

@@ -96,7 +96,7 @@ Result<BestFit> best_fit_rotation(const Eigen::Ref<const Eigen::Matrix3Xd>& from
     r = polar_factor_newton(b);
   } else {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::Vector3d sigma = svd.singularValues();
+    const Eigen::Vector3d& sigma = svd.singularValues();
     if (!(sigma(1) > 1e-12 * sigma(0))) {
       return Error{ErrorCode::zero_length,
                    "best fit: the vectors are (nearly) collinear and do not fix a rotation"};

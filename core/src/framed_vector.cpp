@@ -1,5 +1,6 @@
 #include "swingspin/core/framed_vector.hpp"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -45,7 +46,15 @@ const Eigen::Vector3d& Frame::axis(FrameAxis a) const noexcept {
 }
 
 Eigen::Vector3d& Frame::axis(FrameAxis a) noexcept {
-  return const_cast<Eigen::Vector3d&>(std::as_const(*this).axis(a));
+  switch (a) {
+    case FrameAxis::F1:
+      return F1;
+    case FrameAxis::F2:
+      return F2;
+    case FrameAxis::F3:
+      break;
+  }
+  return F3;
 }
 
 Eigen::Matrix3d Frame::matrix() const noexcept {
@@ -85,11 +94,12 @@ Result<FrameCheck> check_frame(const Frame& frame, std::string_view where) {
   }
   const double non_coplanarity = std::abs(triple) / lengths;
   if (!(non_coplanarity > kCoplanarTolerance)) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.3g", non_coplanarity);
+    std::array<char, 32> buf{};
+    std::snprintf(buf.data(), buf.size(), "%.3g", non_coplanarity);
     return Error{ErrorCode::coplanar_frame,
                  (where.empty() ? std::string("frame") : std::string(where)) +
-                     ": F1, F2, F3 are coplanar (|F1.(F2xF3)|/(|F1||F2||F3|) = " + buf + ")"};
+                     ": F1, F2, F3 are coplanar (|F1.(F2xF3)|/(|F1||F2||F3|) = " + buf.data() +
+                     ")"};
   }
   return FrameCheck{non_coplanarity, triple > 0.0};
 }

@@ -1,5 +1,6 @@
 #include "swingspin/core/rotation.hpp"
 
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdio>
@@ -10,9 +11,9 @@ namespace swingspin {
 namespace {
 
 std::string format_number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.17g", v);
+  return buf.data();
 }
 
 }  // namespace

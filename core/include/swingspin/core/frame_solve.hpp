@@ -44,7 +44,7 @@ inline constexpr double kCongruenceTolerance = 1e-9;
 struct BestFit {
   Rotation rotation;
   /// sqrt(mean over i of |R a_i - b_i|^2), in the vectors' units.
-  double residual_rms;
+  double residual_rms = 0.0;
 };
 
 /// Wahba's problem over the columns of `from` and `to` (equal weights).
@@ -54,11 +54,11 @@ Result<BestFit> best_fit_rotation(const Eigen::Ref<const Eigen::Matrix3Xd>& from
                                   const Eigen::Ref<const Eigen::Matrix3Xd>& to);
 
 struct FrameSolution {
-  Rotation rotation;     ///< canonical; carries `from` onto `to`
-  SwingSpin swing_spin;  ///< relative to the chosen axis of `from`
-  Frame intermediate;    ///< the frame after the swing alone (F_i)
-  bool exact;            ///< the frames were congruent
-  double residual_rms;   ///< as BestFit (about 1e-16 when exact)
+  Rotation rotation;          ///< canonical; carries `from` onto `to`
+  SwingSpin swing_spin;       ///< relative to the chosen axis of `from`
+  Frame intermediate;         ///< the frame after the swing alone (F_i)
+  bool exact = false;         ///< the frames were congruent
+  double residual_rms = 0.0;  ///< as BestFit (about 1e-16 when exact)
 };
 
 struct SolveOptions {

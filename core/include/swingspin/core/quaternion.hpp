@@ -23,8 +23,8 @@ namespace swingspin {
 /// The trigonometric form Q = T (cos phi + sin phi v) (essay, "The
 /// Trigonometric Form of a Quaternion").
 struct TrigForm {
-  double tensor;     ///< T = |Q| >= 0
-  double angle_rad;  ///< phi in [0, pi]; the angle of the quaternion
+  double tensor = 0.0;     ///< T = |Q| >= 0
+  double angle_rad = 0.0;  ///< phi in [0, pi]; the angle of the quaternion
   /// v, the unit vector of the quaternion; absent when the vector part is
   /// zero (Q real), where it is undefined.
   std::optional<Eigen::Vector3d> unit_vector;

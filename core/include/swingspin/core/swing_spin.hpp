@@ -47,15 +47,15 @@ enum class RotationKind : std::uint8_t {
 std::string_view to_string(RotationKind kind) noexcept;
 
 struct SwingSpin {
-  Rotation swing;             ///< R_SW, canonical (w >= 0)
-  Rotation spin;              ///< R_SP, canonical (w >= 0)
-  Eigen::Vector3d axis_from;  ///< a, normalised
-  Eigen::Vector3d axis_to;    ///< b = R a, normalised: the spin's axis
-  double swing_angle_rad;     ///< in [0, pi]
+  Rotation swing;                ///< R_SW, canonical (w >= 0)
+  Rotation spin;                 ///< R_SP, canonical (w >= 0)
+  Eigen::Vector3d axis_from;     ///< a, normalised
+  Eigen::Vector3d axis_to;       ///< b = R a, normalised: the spin's axis
+  double swing_angle_rad = 0.0;  ///< in [0, pi]
   /// Unit axis of the swing (perpendicular to a and b); absent when the
   /// swing angle is zero.
   std::optional<Eigen::Vector3d> swing_axis;
-  double spin_angle_rad;  ///< in (-pi, pi], right-handed about axis_to
+  double spin_angle_rad = 0.0;  ///< in (-pi, pi], right-handed about axis_to
 };
 
 /// Splits R relative to `axis` (zero_length, non_finite on bad axis).
