@@ -4,6 +4,7 @@ add_library(swingspin_core
   src/error.cpp
   src/frame_solve.cpp
   src/framed_vector.cpp
+  src/kinematics.cpp
   src/quaternion.cpp
   src/rotation.cpp
   src/swing_spin.cpp)
