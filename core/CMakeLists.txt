@@ -6,6 +6,8 @@ add_library(swingspin_core
   src/framed_vector.cpp
   src/kinematics.cpp
   src/quaternion.cpp
+  src/reach.cpp
+  src/rig.cpp
   src/rotation.cpp
   src/swing_spin.cpp)
 add_library(swingspin::core ALIAS swingspin_core)

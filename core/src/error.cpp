@@ -24,6 +24,10 @@ std::string_view to_string(ErrorCode code) noexcept {
       return "not_found";
     case ErrorCode::not_rotation:
       return "not_rotation";
+    case ErrorCode::out_of_range:
+      return "out_of_range";
+    case ErrorCode::unreachable:
+      return "unreachable";
   }
   return "unknown";
 }

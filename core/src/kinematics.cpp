@@ -77,7 +77,8 @@ std::size_t pk_subproblem2(const Eigen::Vector3d& w1, const Eigen::Vector3d& w2,
   const double beta = (d * w1.dot(q) - w2.dot(p)) / denom;
   const Eigen::Vector3d w12 = w1.cross(w2);
   const double w12_sq = w12.squaredNorm();
-  double gamma_sq = (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) / w12_sq;
+  double gamma_sq =
+      (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) / w12_sq;
   const double tol = 1e-12 * std::max(1.0, p.squaredNorm());
   if (gamma_sq < -tol) {
     return 0;

@@ -24,6 +24,8 @@ enum class ErrorCode : std::uint8_t {
   duplicate_name = 8,  ///< a name given twice where names must be unique (boxes)
   not_found = 9,       ///< a name that does not exist
   not_rotation = 10,   ///< a matrix that is not a proper rotation
+  out_of_range = 11,   ///< a value outside its allowed range (limits, config)
+  unreachable = 12,    ///< a target the mechanism cannot reach within its limits
 };
 
 /// The contract's name of a code (e.g. "coplanar_frame").
