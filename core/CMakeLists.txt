@@ -4,6 +4,7 @@ add_library(swingspin_core
   src/error.cpp
   src/frame_solve.cpp
   src/framed_vector.cpp
+  src/isb.cpp
   src/kinematics.cpp
   src/quaternion.cpp
   src/reach.cpp

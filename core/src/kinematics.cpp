@@ -11,14 +11,6 @@ constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
-double wrap_angle_rad(double angle_rad) noexcept {
-  double a = std::remainder(angle_rad, 2.0 * std::numbers::pi);
-  if (a <= -std::numbers::pi) {
-    a += 2.0 * std::numbers::pi;
-  }
-  return a;
-}
-
 Result<Mechanism> make_mechanism(const std::array<Eigen::Vector3d, 3>& axes_thorax,
                                  const Rotation& q_thorax_humerus_zero) {
   Mechanism m{axes_thorax, q_thorax_humerus_zero};

@@ -1,7 +1,7 @@
 #include "swingspin/core/swing_spin.hpp"
 
 #include <cmath>
-#include <numbers>
+#include "swingspin/core/angles.hpp"
 
 #include "swingspin/core/swing_spin_detail.hpp"
 
@@ -26,10 +26,7 @@ namespace detail {
 SwingSpin make_swing_spin(const Rotation& swing, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                           double spin_angle_rad) noexcept {
   // Wrap into (-pi, pi].
-  double s = std::remainder(spin_angle_rad, 2.0 * std::numbers::pi);
-  if (s <= -std::numbers::pi) {
-    s += 2.0 * std::numbers::pi;
-  }
+  const double s = wrap_angle_rad(spin_angle_rad);
   const Rotation sw = swing.canonical();
   return SwingSpin{
       sw, Rotation::from_unit_axis_angle(b, s).canonical(), a, b, sw.angle_rad(), sw.axis(), s};

@@ -1,6 +1,7 @@
 // Degrees at the user-facing edge, radians inside: the only converters.
 #pragma once
 
+#include <cmath>
 #include <numbers>
 
 namespace swingspin {
@@ -10,6 +11,15 @@ constexpr double deg_to_rad(double angle_deg) noexcept {
 }
 constexpr double rad_to_deg(double angle_rad) noexcept {
   return angle_rad * (180.0 / std::numbers::pi);
+}
+
+/// An angle wrapped into (-pi, pi].
+inline double wrap_angle_rad(double angle_rad) noexcept {
+  double a = std::remainder(angle_rad, 2.0 * std::numbers::pi);
+  if (a <= -std::numbers::pi) {
+    a += 2.0 * std::numbers::pi;
+  }
+  return a;
 }
 
 }  // namespace swingspin

@@ -30,6 +30,7 @@
 
 #include <Eigen/Core>
 
+#include "swingspin/core/angles.hpp"
 #include "swingspin/core/result.hpp"
 #include "swingspin/core/rotation.hpp"
 
@@ -94,8 +95,5 @@ std::optional<double> pk_subproblem1(const Eigen::Vector3d& w, const Eigen::Vect
 std::size_t pk_subproblem2(const Eigen::Vector3d& w1, const Eigen::Vector3d& w2,
                            const Eigen::Vector3d& p, const Eigen::Vector3d& q,
                            std::array<std::array<double, 2>, 2>& out) noexcept;
-
-/// Wraps an angle into (-pi, pi].
-double wrap_angle_rad(double angle_rad) noexcept;
 
 }  // namespace swingspin

@@ -1,0 +1,36 @@
+// Humerothoracic angles in the ISB convention (G. Wu et al., "ISB
+// recommendation on definitions of joint coordinate systems ... Part II:
+// shoulder, elbow, wrist and hand", J. Biomech. 38 (2005) 981-992, sec.
+// 3.3.3): the Y-X'-Y'' sequence q_thorax_humerus = Ry(plane) Rx(-elevation)
+// Ry(axial) about the thorax axes (Y up, X forward, Z right), for the
+// right arm with the humerus frame equal to the thorax frame when the arm
+// hangs.
+//
+// Sign conventions used at swingspin's edges: plane of elevation 0 =
+// abduction (arm out to the side), 90 = forward flexion; elevation positive
+// when the arm is raised (the ISB rotation about X is -elevation, as most
+// tools display it); axial rotation positive internal.
+//
+// Singular where sin(elevation) = 0 (arm at the side or straight up): only
+// plane + axial (at the side) or plane - axial (overhead) is defined; the
+// extraction then reports plane = 0 and puts the sum (or difference) into
+// axial, and says so.
+#pragma once
+
+#include "swingspin/core/rotation.hpp"
+
+namespace swingspin {
+
+struct IsbAngles {
+  double plane_rad = 0.0;
+  double elevation_rad = 0.0;  ///< in [0, pi]
+  double axial_rad = 0.0;
+  bool singular = false;  ///< elevation within kIsbSingularTolerance of 0 or pi
+};
+
+inline constexpr double kIsbSingularTolerance = 1e-6;
+
+Rotation rotation_from_isb(double plane_rad, double elevation_rad, double axial_rad) noexcept;
+IsbAngles isb_from_rotation(const Rotation& q_thorax_humerus) noexcept;
+
+}  // namespace swingspin
