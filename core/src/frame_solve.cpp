@@ -6,10 +6,15 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include "numeric.hpp"
 #include "swingspin/core/swing_spin_detail.hpp"
 
 namespace swingspin {
 namespace {
+
+/// 1 + a.b below this (a swing within about 0.08 deg of a half-turn) takes
+/// the half-turn route.
+constexpr double kNearHalfTurnSwing = 1e-6;
 
 FrameAxis next_axis(FrameAxis k) noexcept {
   switch (k) {
@@ -109,12 +114,29 @@ Result<BestFit> best_fit_rotation(const Eigen::Ref<const Eigen::Matrix3Xd>& from
 }
 
 bool congruent(const Frame& a, const Frame& b, double tolerance) noexcept {
+  // Each length agrees relatively, and each angle's cosine absolutely, so
+  // that one long axis does not hide the errors of the short ones.
   const Eigen::Matrix3d ma = a.matrix();
   const Eigen::Matrix3d mb = b.matrix();
-  const Eigen::Matrix3d ga = ma.transpose() * ma;
-  const Eigen::Matrix3d gb = mb.transpose() * mb;
-  const double scale = std::max(ga.diagonal().maxCoeff(), gb.diagonal().maxCoeff());
-  return (ga - gb).cwiseAbs().maxCoeff() <= tolerance * scale;
+  Eigen::Vector3d na;
+  Eigen::Vector3d nb;
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    na(i) = detail::safe_norm(ma.col(i));
+    nb(i) = detail::safe_norm(mb.col(i));
+    if (!(std::abs(na(i) - nb(i)) <= tolerance * std::max(na(i), nb(i)))) {
+      return false;
+    }
+  }
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    for (Eigen::Index j = i + 1; j < 3; ++j) {
+      const double ca = (ma.col(i) / na(i)).dot(ma.col(j) / na(j));
+      const double cb = (mb.col(i) / nb(i)).dot(mb.col(j) / nb(j));
+      if (!(std::abs(ca - cb) <= tolerance)) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 Result<FrameSolution> solve_frames(const Frame& from, const Frame& to,
@@ -153,10 +175,10 @@ Result<FrameSolution> solve_frames(const Frame& from, const Frame& to,
   }
 
   const Eigen::Vector3d b = to.axis(k).normalized();
-  if (a.dot(b) < -1.0 + 1e-10) {
-    // A half-turn swing of Fk: its axis is not fixed by Fk alone. Derive R
-    // through the axis that is least reversed, then split it by decompose's
-    // half-turn rule.
+  if (a.dot(b) < -1.0 + kNearHalfTurnSwing) {
+    // A half-turn swing of Fk: its axis is not fixed by Fk alone, and near
+    // it the swing's axis loses digits. Derive R through the axis that is
+    // least reversed, then split it by decompose (and its half-turn rule).
     FrameAxis best = k;
     double best_dot = -2.0;
     for (const FrameAxis j : {FrameAxis::F1, FrameAxis::F2, FrameAxis::F3}) {

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <string>
 
+#include "numeric.hpp"
+
 namespace swingspin {
 
 Result<FrameAxis> parse_frame_axis(std::string_view name) {
@@ -85,14 +87,12 @@ Result<FrameCheck> check_frame(const Frame& frame, std::string_view where) {
                    prefix + std::string(to_string(a)) + " is the zero vector"};
     }
   }
-  const double lengths = frame.F1.norm() * frame.F2.norm() * frame.F3.norm();
-  const double triple = frame.triple_product();
-  if (!std::isfinite(lengths) || !std::isfinite(triple)) {
-    return Error{
-        ErrorCode::non_finite,
-        (where.empty() ? std::string("frame") : std::string(where)) + ": vector lengths overflow"};
-  }
-  const double non_coplanarity = std::abs(triple) / lengths;
+  // On unit vectors, so that neither tiny nor huge frames under- or overflow.
+  const Eigen::Vector3d u1 = frame.F1 / detail::safe_norm(frame.F1);
+  const Eigen::Vector3d u2 = frame.F2 / detail::safe_norm(frame.F2);
+  const Eigen::Vector3d u3 = frame.F3 / detail::safe_norm(frame.F3);
+  const double triple = u1.dot(u2.cross(u3));
+  const double non_coplanarity = std::abs(triple);
   if (!(non_coplanarity > kCoplanarTolerance)) {
     std::array<char, 32> buf{};
     std::snprintf(buf.data(), buf.size(), "%.3g", non_coplanarity);

@@ -21,7 +21,7 @@ Result<Quaternion> Quaternion::versor() const {
   if (!std::isfinite(t)) {
     return Error{ErrorCode::non_finite, "the tensor of the quaternion overflows"};
   }
-  return (1.0 / t) * *this;
+  return Quaternion(Eigen::Quaterniond(q_.coeffs() / t));
 }
 
 Result<Quaternion> Quaternion::inverse() const {

@@ -1,5 +1,7 @@
 #include "swingspin/core/rotation.hpp"
 
+#include "numeric.hpp"
+
 #include <array>
 #include <cassert>
 #include <cmath>
@@ -43,12 +45,9 @@ Result<Rotation> Rotation::from_axis_angle(const Eigen::Vector3d& axis, double a
   if (!axis.allFinite() || !std::isfinite(angle_rad)) {
     return Error{ErrorCode::non_finite, "axis or angle is not finite"};
   }
-  const double n = axis.norm();
+  const double n = detail::safe_norm(axis);
   if (n == 0.0) {
     return Error{ErrorCode::zero_length, "rotation axis is the zero vector"};
-  }
-  if (!std::isfinite(n)) {
-    return Error{ErrorCode::non_finite, "the length of the rotation axis overflows"};
   }
   return from_unit_axis_angle(axis / n, angle_rad);
 }
@@ -73,14 +72,11 @@ Result<Rotation> Rotation::between(const Eigen::Vector3d& from, const Eigen::Vec
   if (!from.allFinite() || !to.allFinite()) {
     return Error{ErrorCode::non_finite, "vector is not finite"};
   }
-  const double n_from = from.norm();
-  const double n_to = to.norm();
+  const double n_from = detail::safe_norm(from);
+  const double n_to = detail::safe_norm(to);
   if (n_from == 0.0 || n_to == 0.0) {
     return Error{ErrorCode::zero_length, n_from == 0.0 ? "first vector is the zero vector"
                                                        : "second vector is the zero vector"};
-  }
-  if (!std::isfinite(n_from) || !std::isfinite(n_to)) {
-    return Error{ErrorCode::non_finite, "the length of a vector overflows"};
   }
   const Eigen::Vector3d a = from / n_from;
   const Eigen::Vector3d b = to / n_to;

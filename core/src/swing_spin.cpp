@@ -3,6 +3,7 @@
 #include <cmath>
 #include "swingspin/core/angles.hpp"
 
+#include "numeric.hpp"
 #include "swingspin/core/swing_spin_detail.hpp"
 
 namespace swingspin {
@@ -38,12 +39,9 @@ Result<SwingSpin> decompose(const Rotation& r, const Eigen::Vector3d& axis) {
   if (!axis.allFinite()) {
     return Error{ErrorCode::non_finite, "axis is not finite"};
   }
-  const double n = axis.norm();
+  const double n = detail::safe_norm(axis);
   if (n == 0.0) {
     return Error{ErrorCode::zero_length, "axis is the zero vector"};
-  }
-  if (!std::isfinite(n)) {
-    return Error{ErrorCode::non_finite, "the length of the axis overflows"};
   }
   const Eigen::Vector3d a = axis / n;
   const Eigen::Quaterniond& q = r.eigen();

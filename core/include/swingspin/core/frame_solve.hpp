@@ -12,8 +12,10 @@
 //     projected on the plane perpendicular to Fk', which keeps R_SP a spin
 //     about Fk'.
 //  4. R = R_SP * R_SW.
-//  When Fk' = -Fk (a half-turn swing), R is found the same way from another
-//  axis and then split by decompose(), whose half-turn rule applies.
+//  When Fk' = -Fk (a half-turn swing, or within about 0.08 deg of one, where
+//  the swing's axis is ill-conditioned), R is found the same way from the
+//  least reversed axis and then split by decompose(), whose half-turn rule
+//  applies.
 //
 // Best fit (frames that are not congruent, e.g. measured): the rotation
 // minimising sum |R a_i - b_i|^2 over the three axes (Wahba's problem),
@@ -25,9 +27,9 @@
 // (N. J. Higham, "Computing the polar decomposition - with applications",
 // SIAM J. Sci. Stat. Comput. 7(4), 1986); otherwise by Eigen's JacobiSVD.
 //
-// Congruence: the Gram matrices of the two frames (all lengths and
-// mutual dot products) agree within kCongruenceTolerance times the largest
-// squared length.
+// Congruence: each frame vector's length agrees within kCongruenceTolerance
+// relatively, and the cosine of each angle between two frame vectors within
+// kCongruenceTolerance.
 #pragma once
 
 #include <Eigen/Core>
