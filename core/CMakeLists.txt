@@ -6,6 +6,7 @@ add_library(swingspin_core
   src/framed_vector.cpp
   src/isb.cpp
   src/kinematics.cpp
+  src/planner.cpp
   src/quaternion.cpp
   src/reach.cpp
   src/rig.cpp

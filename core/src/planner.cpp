@@ -1,0 +1,532 @@
+#include "swingspin/core/planner.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+
+#include "swingspin/core/angles.hpp"
+#include "swingspin/core/frame_solve.hpp"
+
+namespace swingspin {
+
+std::string_view to_string(PlanMode mode) noexcept {
+  switch (mode) {
+    case PlanMode::swing_then_spin:
+      return "swing_then_spin";
+    case PlanMode::direct:
+      return "direct";
+    case PlanMode::joint:
+      return "joint";
+  }
+  return "unknown";
+}
+
+Result<PlanMode> parse_plan_mode(std::string_view name) {
+  for (const PlanMode m : {PlanMode::swing_then_spin, PlanMode::direct, PlanMode::joint}) {
+    if (name == to_string(m)) {
+      return m;
+    }
+  }
+  return Error{ErrorCode::parse, "unknown mode \"" + std::string(name) +
+                                     "\" (expected swing_then_spin, direct or joint)"};
+}
+
+std::string_view to_string(PlanPhase phase) noexcept {
+  switch (phase) {
+    case PlanPhase::reconfigure:
+      return "reconfigure";
+    case PlanPhase::swing:
+      return "swing";
+    case PlanPhase::spin:
+      return "spin";
+    case PlanPhase::direct:
+      return "direct";
+    case PlanPhase::joint:
+      return "joint";
+    case PlanPhase::hold:
+      return "hold";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+/// Largest joint move between two waypoints before the interval is split.
+constexpr double kJointStepRad = 0.01;
+/// An s-interval this short that still needs a bigger joint move is a jump.
+constexpr double kMinRefineInterval = 1e-9;
+constexpr std::size_t kMaxWaypoints = 400000;
+
+/// A geometric phase: orientations q(s), s in [0, 1].
+struct OrientationPhase {
+  PlanPhase kind;
+  Rotation start;
+  Eigen::Vector3d axis;  // swing / spin axis (thorax), unused for direct
+  double angle_rad;      // swing / spin angle, or the direct angle
+  Rotation end;          // for direct
+
+  [[nodiscard]] Rotation at(double s) const noexcept {
+    if (kind == PlanPhase::direct) {
+      return start.slerp(s, end);
+    }
+    return Rotation::from_unit_axis_angle(axis, s * angle_rad) * start;
+  }
+};
+
+/// One waypoint of the joint-space polyline. The segment that ends here is
+/// either on an orientation phase (phase >= 0, s the phase parameter) or a
+/// straight joint-space move (phase < 0).
+struct Waypoint {
+  JointAngles angles{};
+  int phase = -1;
+  double s = 0.0;
+  PlanPhase kind = PlanPhase::hold;
+};
+
+double max_joint_move(const JointAngles& a, const JointAngles& b) noexcept {
+  double m = 0.0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    m = std::max(m, std::abs(a[i] - b[i]));
+  }
+  return m;
+}
+
+std::string percent(double s) {
+  std::array<char, 16> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.0f%%", 100.0 * s);
+  return buf.data();
+}
+
+class Builder {
+ public:
+  Builder(const RigDescription& rig, const JointAngles& start)
+      : rig_(rig), mechanism_(mechanism_of(rig)) {
+    Waypoint w;
+    w.angles = start;
+    points_.push_back(w);
+  }
+
+  [[nodiscard]] const std::vector<Waypoint>& points() const noexcept { return points_; }
+
+  /// Straight joint-space move to `target` (reconfiguration or joint mode).
+  void add_joint_move(const JointAngles& target, PlanPhase kind) {
+    const JointAngles from = points_.back().angles;
+    const double move = max_joint_move(from, target);
+    const auto n = static_cast<std::size_t>(std::max(1.0, std::ceil(move / kJointStepRad)));
+    for (std::size_t k = 1; k <= n; ++k) {
+      const double f = static_cast<double>(k) / static_cast<double>(n);
+      Waypoint w;
+      for (std::size_t i = 0; i < 3; ++i) {
+        w.angles[i] = from[i] + f * (target[i] - from[i]);
+      }
+      w.kind = kind;
+      points_.push_back(w);
+    }
+  }
+
+  Status add_orientation_phase(const OrientationPhase& phase, int index, double path_step_rad) {
+    phases_.push_back(phase);
+    const auto n = static_cast<std::size_t>(
+        std::max(1.0, std::ceil(std::abs(phase.angle_rad) / path_step_rad)));
+    double s_prev = 0.0;
+    for (std::size_t k = 1; k <= n; ++k) {
+      const double s = static_cast<double>(k) / static_cast<double>(n);
+      if (auto st = refine(phase, index, s_prev, s); !st) {
+        return st;
+      }
+      s_prev = s;
+    }
+    return {};
+  }
+
+  [[nodiscard]] const std::vector<OrientationPhase>& phases() const noexcept { return phases_; }
+
+ private:
+  Result<JointAngles> solve(const OrientationPhase& phase, double s, const JointAngles& near) {
+    return solve_ik_within_limits(rig_, phase.at(s), near);
+  }
+
+  /// Adds the waypoint at s (after the one at s_a, the current last),
+  /// splitting the interval while the joints would move more than
+  /// kJointStepRad, and turning the aligned joints first where the interval
+  /// starts on a singular pose.
+  Status refine(const OrientationPhase& phase, int index, double s_a, double s_b) {
+    const Waypoint last = points_.back();
+    auto next = solve(phase, s_b, last.angles);
+    if (!next) {
+      return Error{next.error().code, std::string(to_string(phase.kind)) +
+                                          " phase leaves the rig's limits at " + percent(s_b) +
+                                          " of it: " + next.error().message};
+    }
+    if (max_joint_move(last.angles, *next) <= kJointStepRad) {
+      push(*next, phase, index, s_b);
+      return {};
+    }
+    if (s_b - s_a > kMinRefineInterval) {
+      const double mid = 0.5 * (s_a + s_b);
+      if (auto st = refine(phase, index, s_a, mid); !st) {
+        return st;
+      }
+      return refine(phase, index, mid, s_b);
+    }
+    // The joints must jump: possible only along a singular family at the
+    // orientation of the last waypoint, which leaves the orientation alone.
+    const IkSolutions here = inverse_kinematics(mechanism_, phase.at(s_a));
+    if (here.singular) {
+      JointAngles member = here.singular->at(next->at(0));
+      // Same 2 pi representatives as the neighbours.
+      for (std::size_t i = 0; i < 3; ++i) {
+        member[i] = (*next)[i] + wrap_angle_rad(member[i] - (*next)[i]);
+      }
+      if (within_limits(rig_, member) && max_joint_move(member, *next) <= 10.0 * kJointStepRad) {
+        add_joint_move(member, PlanPhase::reconfigure);
+        push(*next, phase, index, s_b);
+        return {};
+      }
+      return Error{ErrorCode::out_of_range,
+                   std::string(to_string(phase.kind)) + " phase: at " + percent(s_a) +
+                       " of it the aligned joints (" + rig_.joints[0].name + ", " +
+                       rig_.joints[2].name + ") would have to turn together beyond their limits"};
+    }
+    return Error{ErrorCode::out_of_range,
+                 std::string(to_string(phase.kind)) + " phase: at " + percent(s_a) +
+                     " of it the joints would have to jump (the path meets a singular pose "
+                     "the mechanism cannot turn through); try mode joint, or split the move"};
+  }
+
+  void push(const JointAngles& angles, const OrientationPhase& phase, int index, double s) {
+    Waypoint w;
+    w.angles = angles;
+    w.phase = index;
+    w.s = s;
+    w.kind = phase.kind;
+    points_.push_back(w);
+    if (points_.size() > kMaxWaypoints) {
+      points_.pop_back();  // bounded; the timing then refuses the plan
+    }
+  }
+
+  const RigDescription& rig_;
+  Mechanism mechanism_;
+  std::vector<Waypoint> points_;
+  std::vector<OrientationPhase> phases_;
+};
+
+/// Phase-plane limits along the polyline: x = (d lambda / dt)^2 at every
+/// vertex, lambda the joint-space arc length.
+struct TimeLaw {
+  std::vector<double> lambda;  // cumulative length at each vertex
+  std::vector<double> x;
+  std::vector<double> t;  // time at each vertex
+};
+
+struct Limits {
+  JointAngles speed{};
+  JointAngles accel{};
+};
+
+/// The feasible path accelerations u = d2 lambda / dt2 at a vertex with
+/// direction d, curvature c and squared speed x: [lo, hi] (lo > hi: none).
+std::pair<double, double> accel_interval(const Eigen::Vector3d& d, const Eigen::Vector3d& c,
+                                         double x, const Limits& lim) noexcept {
+  double lo = -kInf;
+  double hi = kInf;
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    const double a = lim.accel[static_cast<std::size_t>(i)];
+    if (std::abs(d(i)) < 1e-12) {
+      if (std::abs(c(i)) * x > a) {
+        return {1.0, -1.0};
+      }
+      continue;
+    }
+    double l = (-a - c(i) * x) / d(i);
+    double h = (a - c(i) * x) / d(i);
+    if (l > h) {
+      std::swap(l, h);
+    }
+    lo = std::max(lo, l);
+    hi = std::min(hi, h);
+  }
+  return {lo, hi};
+}
+
+Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const Limits& lim) {
+  const std::size_t n = pts.size();
+  TimeLaw law;
+  law.lambda.assign(n, 0.0);
+  std::vector<Eigen::Vector3d> dir(n - 1);
+  std::vector<double> len(n - 1);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const Eigen::Vector3d step = pts[k + 1] - pts[k];
+    len[k] = step.norm();
+    dir[k] = step / len[k];
+    law.lambda[k + 1] = law.lambda[k] + len[k];
+  }
+  // Curvature at interior vertices.
+  std::vector<Eigen::Vector3d> curv(n, Eigen::Vector3d::Zero());
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    curv[k] = (dir[k] - dir[k - 1]) / (0.5 * (len[k - 1] + len[k]));
+  }
+  // Speed limit at each vertex, from the adjacent segments' directions.
+  std::vector<double> cap(n, kInf);
+  for (std::size_t k = 0; k < n; ++k) {
+    for (const std::size_t seg : {k == 0 ? 0 : k - 1, std::min(k, n - 2)}) {
+      for (Eigen::Index i = 0; i < 3; ++i) {
+        const double di = std::abs(dir[seg](i));
+        if (di > 1e-12) {
+          const double v = lim.speed[static_cast<std::size_t>(i)] / di;
+          cap[k] = std::min(cap[k], v * v);
+        }
+      }
+    }
+    // The largest x at which some path acceleration keeps every joint's
+    // acceleration within limits (bisection: the feasible x form [0, x*]).
+    auto feasible = [&](double x) {
+      for (const std::size_t seg : {k == 0 ? 0 : k - 1, std::min(k, n - 2)}) {
+        const auto [lo, hi] = accel_interval(dir[seg], curv[k], x, lim);
+        if (lo > hi) {
+          return false;
+        }
+      }
+      return true;
+    };
+    if (!feasible(cap[k])) {
+      double lo = 0.0;
+      double hi = cap[k];
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (feasible(mid) ? lo : hi) = mid;
+      }
+      cap[k] = lo;
+    }
+  }
+  // Forward: accelerate as hard as allowed; backward: brake as hard as
+  // allowed into the end at rest.
+  law.x.assign(n, 0.0);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const auto [lo, hi] = accel_interval(dir[k], curv[k], law.x[k], lim);
+    (void)lo;
+    law.x[k + 1] = std::clamp(law.x[k] + 2.0 * len[k] * hi, 0.0, cap[k + 1]);
+  }
+  law.x[n - 1] = 0.0;
+  for (std::size_t k = n - 1; k-- > 0;) {
+    const auto [lo, hi] = accel_interval(dir[k], curv[k + 1], law.x[k + 1], lim);
+    (void)hi;
+    law.x[k] = std::min(law.x[k], std::max(0.0, law.x[k + 1] - 2.0 * len[k] * lo));
+  }
+  law.t.assign(n, 0.0);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const double v = std::sqrt(law.x[k]) + std::sqrt(law.x[k + 1]);
+    if (!(v > 0.0)) {
+      return Error{ErrorCode::out_of_range,
+                   "the joints' acceleration limits leave no speed to move along the path"};
+    }
+    law.t[k + 1] = law.t[k] + 2.0 * len[k] / v;
+  }
+  return law;
+}
+
+/// Checks every sample against the full limits; empty when all hold.
+std::string check_samples(const RigDescription& rig, const std::vector<PlanSample>& s, double dt,
+                          JointAngles& peak_speed, JointAngles& peak_accel) {
+  peak_speed = {};
+  peak_accel = {};
+  const std::size_t n = s.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const JointAngles& a = s[k].angles_rad;
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (!std::isfinite(a[i])) {
+        return "a sample is not finite";
+      }
+    }
+    if (!within_limits(rig, a)) {
+      return "a sample leaves the joint limits";
+    }
+    const JointAngles& prev = s[k == 0 ? 0 : k - 1].angles_rad;
+    const JointAngles& next = s[k + 1 < n ? k + 1 : n - 1].angles_rad;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double v = std::abs(a[i] - prev[i]) / dt;
+      const double acc = std::abs(next[i] - 2.0 * a[i] + prev[i]) / (dt * dt);
+      peak_speed[i] = std::max(peak_speed[i], v);
+      peak_accel[i] = std::max(peak_accel[i], acc);
+    }
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    const JointSpec& j = rig.joints[i];
+    if (peak_speed[i] > j.max_speed_rad_s * (1.0 + 1e-9)) {
+      return "joint " + std::to_string(i + 1) + " (" + j.name + ") would reach " +
+             std::to_string(rad_to_deg(peak_speed[i])) + " deg/s, above its " +
+             std::to_string(rad_to_deg(j.max_speed_rad_s)) + " deg/s";
+    }
+    if (peak_accel[i] > j.max_accel_rad_s2 * (1.0 + 1e-9)) {
+      return "joint " + std::to_string(i + 1) + " (" + j.name + ") would reach " +
+             std::to_string(rad_to_deg(peak_accel[i])) + " deg/s^2, above its " +
+             std::to_string(rad_to_deg(j.max_accel_rad_s2)) + " deg/s^2";
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<Plan> plan_motion(const RigDescription& rig, const JointAngles& current_rad,
+                         const Rotation& q_target, const PlanOptions& options) {
+  for (const double a : current_rad) {
+    if (!std::isfinite(a)) {
+      return Error{ErrorCode::non_finite, "the current joint angles are not finite"};
+    }
+  }
+  if (!within_limits(rig, current_rad)) {
+    return Error{ErrorCode::out_of_range, "the current joint angles are outside the limits"};
+  }
+  if (!(options.period_s > 0.0) || !(options.limit_fraction > 0.0) ||
+      !(options.limit_fraction <= 1.0) || !(options.path_step_rad > 0.0)) {
+    return Error{ErrorCode::out_of_range, "bad planner options"};
+  }
+  const Mechanism mech = mechanism_of(rig);
+  const Rotation q_start = forward_kinematics(mech, current_rad);
+  // The target must be reachable before anything else.
+  auto final_angles = solve_ik_within_limits(rig, q_target, current_rad);
+  if (!final_angles) {
+    return final_angles.error();
+  }
+  // The rotation between the humerus frames, as the essay derives it,
+  // relative to the long axis (F2 = ISB Y).
+  const Eigen::Matrix3d m0 = q_start.matrix();
+  const Eigen::Matrix3d m1 = q_target.matrix();
+  auto solved = solve_frames({m0.col(0), m0.col(1), m0.col(2)}, {m1.col(0), m1.col(1), m1.col(2)},
+                             {.axis = FrameAxis::F2});
+  if (!solved) {
+    return solved.error();
+  }
+  const SwingSpin& split = solved->swing_spin;
+
+  Builder b(rig, current_rad);
+  switch (options.mode) {
+    case PlanMode::swing_then_spin: {
+      int index = 0;
+      if (split.swing_axis && split.swing_angle_rad > 0.0) {
+        OrientationPhase swing{PlanPhase::swing, q_start, *split.swing_axis, split.swing_angle_rad,
+                               q_start};
+        if (auto st = b.add_orientation_phase(swing, index++, options.path_step_rad); !st) {
+          return st.error();
+        }
+      }
+      if (split.spin_angle_rad != 0.0) {
+        const Rotation after_swing = split.swing * q_start;
+        OrientationPhase spin{PlanPhase::spin, after_swing, split.axis_to, split.spin_angle_rad,
+                              after_swing};
+        if (auto st = b.add_orientation_phase(spin, index, options.path_step_rad); !st) {
+          return st.error();
+        }
+      }
+      break;
+    }
+    case PlanMode::direct: {
+      OrientationPhase direct{PlanPhase::direct, q_start, Eigen::Vector3d::UnitY(),
+                              q_start.angular_distance_rad(q_target), q_target};
+      if (auto st = b.add_orientation_phase(direct, 0, options.path_step_rad); !st) {
+        return st.error();
+      }
+      break;
+    }
+    case PlanMode::joint:
+      b.add_joint_move(*final_angles, PlanPhase::joint);
+      break;
+  }
+
+  // Drop repeated waypoints (a zero-length segment has no direction).
+  std::vector<Waypoint> pts;
+  for (const Waypoint& w : b.points()) {
+    if (pts.empty() || max_joint_move(pts.back().angles, w.angles) > 1e-12) {
+      pts.push_back(w);
+    }
+  }
+  std::vector<PlanSample> samples;
+  JointAngles peak_speed{};
+  JointAngles peak_accel{};
+  if (pts.size() < 2) {
+    samples.push_back(PlanSample{0.0, pts.front().angles, PlanPhase::hold});
+    Plan plan(std::move(samples), options.period_s, q_target, split, options.mode);
+    return plan;
+  }
+  std::vector<Eigen::Vector3d> poly;
+  poly.reserve(pts.size());
+  for (const Waypoint& w : pts) {
+    poly.emplace_back(w.angles[0], w.angles[1], w.angles[2]);
+  }
+
+  std::string failure;
+  for (double fraction = options.limit_fraction; fraction > 0.2; fraction *= 0.8) {
+    Limits lim;
+    for (std::size_t i = 0; i < 3; ++i) {
+      lim.speed[i] = fraction * rig.joints[i].max_speed_rad_s;
+      lim.accel[i] = fraction * rig.joints[i].max_accel_rad_s2;
+    }
+    auto law = time_law(poly, lim);
+    if (!law) {
+      return law.error();
+    }
+    const double duration = law->t.back();
+    if (duration > options.max_duration_s) {
+      return Error{ErrorCode::out_of_range,
+                   "the move would take " + std::to_string(duration) + " s, more than " +
+                       std::to_string(options.max_duration_s) +
+                       " s (the path runs close to a singular pose, where the joints must turn "
+                       "far for little motion)"};
+    }
+    const double dt = options.period_s;
+    const auto ticks = static_cast<std::size_t>(std::ceil(duration / dt));
+    samples.clear();
+    samples.reserve(ticks + 1);
+    std::size_t seg = 0;
+    JointAngles prev = pts.front().angles;
+    for (std::size_t n = 0; n <= ticks; ++n) {
+      const double t = std::min(static_cast<double>(n) * dt, duration);
+      while (seg + 2 < pts.size() && law->t[seg + 1] <= t) {
+        ++seg;
+      }
+      const double tau = t - law->t[seg];
+      const double len = law->lambda[seg + 1] - law->lambda[seg];
+      const double u = (law->x[seg + 1] - law->x[seg]) / (2.0 * len);
+      const double along = std::sqrt(law->x[seg]) * tau + 0.5 * u * tau * tau;
+      const double f = std::clamp(along / len, 0.0, 1.0);
+      const Waypoint& wa = pts[seg];
+      const Waypoint& wb = pts[seg + 1];
+      JointAngles angles{};
+      for (std::size_t i = 0; i < 3; ++i) {
+        angles[i] = wa.angles[i] + f * (wb.angles[i] - wa.angles[i]);
+      }
+      if (wb.phase >= 0) {
+        // On an orientation phase: the exact orientation, by IK near the
+        // previous sample (continuous), instead of the polyline's chord.
+        const OrientationPhase& ph = b.phases()[static_cast<std::size_t>(wb.phase)];
+        const double s0 = wa.phase == wb.phase ? wa.s : 0.0;
+        auto exact = solve_ik_within_limits(rig, ph.at(s0 + f * (wb.s - s0)), prev);
+        if (exact && max_joint_move(*exact, angles) <= 2.0 * kJointStepRad) {
+          angles = *exact;
+        }
+      }
+      if (n == ticks) {
+        angles = pts.back().angles;
+      }
+      samples.push_back(PlanSample{static_cast<double>(n) * dt, angles, wb.kind});
+      prev = angles;
+    }
+    failure = check_samples(rig, samples, dt, peak_speed, peak_accel);
+    if (failure.empty()) {
+      Plan plan(std::move(samples), dt, q_target, split, options.mode);
+      plan.peak_speed_ = peak_speed;
+      plan.peak_accel_ = peak_accel;
+      return plan;
+    }
+  }
+  return Error{ErrorCode::out_of_range,
+               "the plan cannot be executed within the limits: " + failure};
+}
+
+}  // namespace swingspin
