@@ -1,5 +1,8 @@
 # apps: the `swingspin` command line.
 
+add_subdirectory(rigfile)   # swingspin::rigfile: rig files (TOML)
+add_subdirectory(sequence)  # swingspin::sequence: sequence scripts
+
 # The frames subcommand as a library, so tests can drive it in process.
 add_library(swingspin_frames_cli
   swingspin/frames_json.cpp
