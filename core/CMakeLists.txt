@@ -1,6 +1,7 @@
 # swingspin::core: the quaternion analysis of the essay, pure math, Eigen only.
 add_library(swingspin_core
   src/box.cpp
+  src/controller.cpp
   src/error.cpp
   src/frame_solve.cpp
   src/framed_vector.cpp

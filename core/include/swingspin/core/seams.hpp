@@ -71,7 +71,7 @@ class ServoBus {
 
 /// One orientation sample of a sensor.
 struct OrientationSample {
-  double t_s = 0.0;                               ///< sensor time on the rig's clock
+  double t_s = 0.0;                             ///< sensor time on the rig's clock
   Rotation q_world_imu = Rotation::identity();  ///< sensor coordinates -> world
   /// Calibration status 0 (none) .. 3 (full), where the sensor reports it.
   std::optional<std::uint8_t> calibration;
