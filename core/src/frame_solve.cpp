@@ -139,23 +139,11 @@ bool congruent(const Frame& a, const Frame& b, double tolerance) noexcept {
   return true;
 }
 
-Result<FrameSolution> solve_frames(const Frame& from, const Frame& to,
+namespace {
+
+/// solve_frames on frames already checked and scaled to unit size.
+Result<FrameSolution> solve_scaled(const Frame& from, const Frame& to,
                                    const SolveOptions& options) {
-  auto check_from = check_frame(from, "from");
-  if (!check_from) {
-    return check_from.error();
-  }
-  auto check_to = check_frame(to, "to");
-  if (!check_to) {
-    return check_to.error();
-  }
-  if (check_from->right_handed != check_to->right_handed) {
-    return Error{ErrorCode::reflection, std::string("frames differ in handedness (from is ") +
-                                            (check_from->right_handed ? "right" : "left") +
-                                            "-handed, to is " +
-                                            (check_to->right_handed ? "right" : "left") +
-                                            "-handed): only a reflection maps one onto the other"};
-  }
   const FrameAxis k = options.axis;
   const Eigen::Vector3d a = from.axis(k).normalized();
   const Eigen::Matrix3d m_from = from.matrix();
@@ -200,6 +188,46 @@ Result<FrameSolution> solve_frames(const Frame& from, const Frame& to,
   const Rotation r = d.rotation.canonical();
   return FrameSolution{r, detail::make_swing_spin(d.swing, a, d.b, d.spin_angle_rad),
                        from.rotated(d.swing), true, residual_rms(r, m_from, m_to)};
+}
+
+}  // namespace
+
+Result<FrameSolution> solve_frames(const Frame& from, const Frame& to,
+                                   const SolveOptions& options) {
+  auto check_from = check_frame(from, "from");
+  if (!check_from) {
+    return check_from.error();
+  }
+  auto check_to = check_frame(to, "to");
+  if (!check_to) {
+    return check_to.error();
+  }
+  if (check_from->right_handed != check_to->right_handed) {
+    return Error{ErrorCode::reflection, std::string("frames differ in handedness (from is ") +
+                                            (check_from->right_handed ? "right" : "left") +
+                                            "-handed, to is " +
+                                            (check_to->right_handed ? "right" : "left") +
+                                            "-handed): only a reflection maps one onto the other"};
+  }
+  // The rotation does not change when both frames are scaled alike; unit
+  // scale keeps every product below in range whatever units the frames
+  // are in (the residual is scaled back).
+  const double scale =
+      std::max(from.matrix().cwiseAbs().maxCoeff(), to.matrix().cwiseAbs().maxCoeff());
+  const Frame from_s{from.F1 / scale, from.F2 / scale, from.F3 / scale};
+  const Frame to_s{to.F1 / scale, to.F2 / scale, to.F3 / scale};
+  auto solution = solve_scaled(from_s, to_s, options);
+  if (!solution) {
+    return solution;
+  }
+  solution->residual_rms *= scale;
+  solution->intermediate = from.rotated(solution->swing_spin.swing);
+  const Eigen::Vector4d q = solution->rotation.eigen().coeffs();
+  if (!q.allFinite() || !std::isfinite(solution->residual_rms) ||
+      !solution->intermediate.matrix().allFinite()) {
+    return Error{ErrorCode::non_finite, "the frames are too far apart in size to be solved"};
+  }
+  return solution;
 }
 
 }  // namespace swingspin

@@ -1,0 +1,293 @@
+#include "toml_fields.hpp"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <optional>
+#include <utility>
+
+namespace swingspin::rigfile::detail {
+namespace {
+
+std::string_view type_name(toml::node_type type) noexcept {
+  switch (type) {
+    case toml::node_type::none:
+      return "nothing";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::date:
+      return "a date";
+    case toml::node_type::time:
+      return "a time";
+    case toml::node_type::date_time:
+      return "a date-time";
+  }
+  return "an unknown type";
+}
+
+std::uint32_t line_or(const toml::node& node, std::uint32_t fallback) noexcept {
+  const std::uint32_t line = node.source().begin.line;
+  return line != 0 ? line : fallback;
+}
+
+// nullopt for a node that is neither a float nor an integer.
+std::optional<double> as_number(const toml::node& node) noexcept {
+  if (const auto* f = node.as_floating_point()) {
+    return f->get();
+  }
+  if (const auto* i = node.as_integer()) {
+    return static_cast<double>(i->get());
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Error located_error(ErrorCode code, std::string_view source, std::uint32_t line,
+                    std::string_view what) {
+  std::string message(source);
+  message += ':';
+  message += std::to_string(line);
+  message += ": ";
+  message += what;
+  return Error{code, std::move(message)};
+}
+
+std::string format_number(double value) {
+  if (std::isnan(value)) {
+    return "nan";
+  }
+  if (std::isinf(value)) {
+    return value > 0.0 ? "inf" : "-inf";
+  }
+  std::array<char, 64> buffer{};
+  const auto written = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
+                                     std::chars_format::general, 10);
+  return {buffer.data(), written.ptr};
+}
+
+TableReader::TableReader(const toml::table& table, std::string path, std::string_view source)
+    : table_(&table), path_(std::move(path)), source_(source) {}
+
+bool TableReader::has(std::string_view key) const {
+  return table_->contains(key);
+}
+
+std::string TableReader::key_path(std::string_view key) const {
+  if (path_.empty()) {
+    return std::string(key);
+  }
+  std::string out = path_;
+  out += '.';
+  out += key;
+  return out;
+}
+
+std::uint32_t TableReader::line() const {
+  return line_or(*table_, 1);
+}
+
+std::uint32_t TableReader::line_of(std::string_view key) const {
+  const toml::node* node = table_->get(key);
+  return node != nullptr ? line_or(*node, line()) : line();
+}
+
+Error TableReader::error(ErrorCode code, std::string_view key, std::string_view what) const {
+  return located_error(code, source_, line_of(key), key_path(key) + ": " + std::string(what));
+}
+
+Error TableReader::table_error(ErrorCode code, std::string_view what) const {
+  const std::string name = path_.empty() ? std::string("(document)") : path_;
+  return located_error(code, source_, line(), name + ": " + std::string(what));
+}
+
+Status TableReader::check_keys(std::initializer_list<std::string_view> known) const {
+  const toml::key* first_unknown = nullptr;
+  std::uint32_t first_line = 0;
+  for (const auto& [key, node] : *table_) {
+    if (std::find(known.begin(), known.end(), key.str()) != known.end()) {
+      continue;
+    }
+    const std::uint32_t key_line = line_or(node, line());
+    if (first_unknown == nullptr || key_line < first_line) {
+      first_unknown = &key;
+      first_line = key_line;
+    }
+  }
+  if (first_unknown == nullptr) {
+    return {};
+  }
+  std::string what = key_path(first_unknown->str()) + ": unknown key; expected one of: ";
+  bool first = true;
+  for (const std::string_view k : known) {
+    if (!first) {
+      what += ", ";
+    }
+    what += k;
+    first = false;
+  }
+  return located_error(ErrorCode::parse, source_, first_line, what);
+}
+
+Result<const toml::node*> TableReader::require(std::string_view key) const {
+  const toml::node* node = table_->get(key);
+  if (node == nullptr) {
+    const std::string where = path_.empty() ? std::string("the document") : "[" + path_ + "]";
+    return error(ErrorCode::parse, key, "missing (required in " + where + ")");
+  }
+  return node;
+}
+
+Error TableReader::type_error(std::string_view key, const toml::node& node,
+                              std::string_view expected) const {
+  return error(
+      ErrorCode::parse, key,
+      "expected " + std::string(expected) + ", got " + std::string(type_name(node.type())));
+}
+
+Result<double> TableReader::number(std::string_view key) const {
+  auto node = require(key);
+  if (!node) {
+    return node.error();
+  }
+  const std::optional<double> value = as_number(**node);
+  if (!value) {
+    return type_error(key, **node, "a number");
+  }
+  if (!std::isfinite(*value)) {
+    return error(ErrorCode::non_finite, key,
+                 "must be a finite number, got " + format_number(*value));
+  }
+  return *value;
+}
+
+Result<double> TableReader::number_or(std::string_view key, double fallback) const {
+  return has(key) ? number(key) : Result<double>(fallback);
+}
+
+Result<std::int64_t> TableReader::integer(std::string_view key) const {
+  auto node = require(key);
+  if (!node) {
+    return node.error();
+  }
+  const auto* value = (*node)->as_integer();
+  if (value == nullptr) {
+    return type_error(key, **node, "an integer");
+  }
+  return value->get();
+}
+
+Result<std::int64_t> TableReader::integer_or(std::string_view key, std::int64_t fallback) const {
+  return has(key) ? integer(key) : Result<std::int64_t>(fallback);
+}
+
+Result<std::string> TableReader::string(std::string_view key) const {
+  auto node = require(key);
+  if (!node) {
+    return node.error();
+  }
+  const auto* value = (*node)->as_string();
+  if (value == nullptr) {
+    return type_error(key, **node, "a string");
+  }
+  return value->get();
+}
+
+Result<std::string> TableReader::string_or(std::string_view key, std::string fallback) const {
+  return has(key) ? string(key) : Result<std::string>(std::move(fallback));
+}
+
+Result<std::vector<double>> TableReader::numbers(std::string_view key, std::size_t count) const {
+  auto node = require(key);
+  if (!node) {
+    return node.error();
+  }
+  const auto* array = (*node)->as_array();
+  const std::string count_text = std::to_string(count);
+  if (array == nullptr) {
+    return type_error(key, **node, "an array of " + count_text + " numbers");
+  }
+  if (array->size() != count) {
+    return error(ErrorCode::parse, key,
+                 "expected " + count_text + " numbers, got " + std::to_string(array->size()));
+  }
+  std::vector<double> out;
+  out.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const toml::node& element = *array->get(i);
+    const std::uint32_t line = line_or(element, line_of(key));
+    const std::string where =
+        key_path(key) + ": element " + std::to_string(i + 1) + " of " + count_text;
+    const std::optional<double> value = as_number(element);
+    if (!value) {
+      return located_error(
+          ErrorCode::parse, source_, line,
+          where + ": expected a number, got " + std::string(type_name(element.type())));
+    }
+    if (!std::isfinite(*value)) {
+      return located_error(ErrorCode::non_finite, source_, line,
+                           where + ": must be a finite number, got " + format_number(*value));
+    }
+    out.push_back(*value);
+  }
+  return out;
+}
+
+Result<Eigen::Vector3d> TableReader::vector3(std::string_view key) const {
+  auto values = numbers(key, 3);
+  if (!values) {
+    return values.error();
+  }
+  return Eigen::Vector3d((*values)[0], (*values)[1], (*values)[2]);
+}
+
+Result<TableReader> TableReader::table(std::string_view key) const {
+  auto node = require(key);
+  if (!node) {
+    return node.error();
+  }
+  const auto* sub = (*node)->as_table();
+  if (sub == nullptr) {
+    return type_error(key, **node, "a table [" + key_path(key) + "]");
+  }
+  return TableReader(*sub, key_path(key), source_);
+}
+
+Result<std::vector<TableReader>> TableReader::tables(std::string_view key) const {
+  auto node = require(key);
+  if (!node) {
+    return node.error();
+  }
+  const auto* array = (*node)->as_array();
+  const std::string expected = "[[" + key_path(key) + "]] tables (an array of tables)";
+  if (array == nullptr) {
+    return type_error(key, **node, expected);
+  }
+  std::vector<TableReader> out;
+  out.reserve(array->size());
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    const toml::node& element = *array->get(i);
+    const auto* sub = element.as_table();
+    const std::string path = key_path(key) + "[" + std::to_string(i + 1) + "]";
+    if (sub == nullptr) {
+      return located_error(
+          ErrorCode::parse, source_, line_or(element, line_of(key)),
+          path + ": expected a table, got " + std::string(type_name(element.type())));
+    }
+    out.emplace_back(*sub, path, source_);
+  }
+  return out;
+}
+
+}  // namespace swingspin::rigfile::detail

@@ -1,0 +1,79 @@
+// Typed, located reads from a toml++ table, for the rig-file parser. Every
+// error says where: "source:line: key.path: what".
+//
+// A TableReader is a view: the table and the source name must outlive it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <initializer_list>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+#include <Eigen/Core>
+
+#include "swingspin/core/error.hpp"
+#include "swingspin/core/result.hpp"
+
+namespace swingspin::rigfile::detail {
+
+/// "source:line: what".
+Error located_error(ErrorCode code, std::string_view source, std::uint32_t line,
+                    std::string_view what);
+
+/// A double in its shortest round-trip form ("1500", "0.3", "nan").
+std::string format_number(double value);
+
+class TableReader {
+ public:
+  /// `path` is the table's key path: "" for the document, "rig",
+  /// "joint[2].servo".
+  TableReader(const toml::table& table, std::string path, std::string_view source);
+
+  [[nodiscard]] bool has(std::string_view key) const;
+  /// The key's dotted path, e.g. "joint[2].servo.min".
+  [[nodiscard]] std::string key_path(std::string_view key) const;
+  /// The line of the table (its [header], or 1 for the document).
+  [[nodiscard]] std::uint32_t line() const;
+  /// The line of the key's value; the table's line when the key is absent.
+  [[nodiscard]] std::uint32_t line_of(std::string_view key) const;
+
+  /// An error located at the key (or at the table when the key is absent).
+  [[nodiscard]] Error error(ErrorCode code, std::string_view key, std::string_view what) const;
+  /// An error located at the table as a whole.
+  [[nodiscard]] Error table_error(ErrorCode code, std::string_view what) const;
+
+  /// parse error at the first key (in file order) not among `known`.
+  [[nodiscard]] Status check_keys(std::initializer_list<std::string_view> known) const;
+
+  /// A required finite number (a TOML float or integer).
+  [[nodiscard]] Result<double> number(std::string_view key) const;
+  [[nodiscard]] Result<double> number_or(std::string_view key, double fallback) const;
+  /// A required TOML integer (a float such as 1.0 is the wrong type).
+  [[nodiscard]] Result<std::int64_t> integer(std::string_view key) const;
+  [[nodiscard]] Result<std::int64_t> integer_or(std::string_view key, std::int64_t fallback) const;
+  /// A required string.
+  [[nodiscard]] Result<std::string> string(std::string_view key) const;
+  [[nodiscard]] Result<std::string> string_or(std::string_view key, std::string fallback) const;
+  /// A required array of exactly `count` finite numbers.
+  [[nodiscard]] Result<std::vector<double>> numbers(std::string_view key, std::size_t count) const;
+  [[nodiscard]] Result<Eigen::Vector3d> vector3(std::string_view key) const;
+  /// A required sub-table.
+  [[nodiscard]] Result<TableReader> table(std::string_view key) const;
+  /// A required array of tables ([[key]]), the readers' paths "key[1]",
+  /// "key[2]", ... The array may be empty.
+  [[nodiscard]] Result<std::vector<TableReader>> tables(std::string_view key) const;
+
+ private:
+  [[nodiscard]] Result<const toml::node*> require(std::string_view key) const;
+  [[nodiscard]] Error type_error(std::string_view key, const toml::node& node,
+                                 std::string_view expected) const;
+
+  const toml::table* table_;
+  std::string path_;
+  std::string_view source_;
+};
+
+}  // namespace swingspin::rigfile::detail
