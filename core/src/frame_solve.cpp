@@ -43,21 +43,31 @@ double residual_rms(const Rotation& r, const Eigen::Ref<const Eigen::Matrix3Xd>&
 struct Derivation {
   Rotation swing;
   Eigen::Vector3d b;  // unit Fk'
-  double spin_angle_rad;
+  double spin_w;      // half-angle cosine and sine of the spin about b
+  double spin_p;
   Rotation rotation;  // spin * swing
 };
 
 Derivation derive(const Frame& from, const Frame& to, FrameAxis k) noexcept {
-  // Inputs are validated frames, so between() cannot fail.
-  const Rotation swing = Rotation::between(from.axis(k), to.axis(k)).value();
+  const Eigen::Vector3d a = from.axis(k).normalized();
   const Eigen::Vector3d b = to.axis(k).normalized();
+  const Rotation swing = detail::between_unit(a, b);
   const FrameAxis m = next_axis(k);
   const Eigen::Vector3d intermediate_m = swing.apply(from.axis(m));
   const Eigen::Vector3d p_i = intermediate_m - intermediate_m.dot(b) * b;
   const Eigen::Vector3d p_t = to.axis(m) - to.axis(m).dot(b) * b;
-  const double spin_angle = std::atan2(b.dot(p_i.cross(p_t)), p_i.dot(p_t));
-  const Rotation spin = Rotation::from_unit_axis_angle(b, spin_angle);
-  return {swing, b, spin_angle, spin * swing};
+  // The half-angle of the spin from c = |p_i||p_t| cos and s = |p_i||p_t| sin
+  // of its angle, without trigonometry: (n + c, s) or (|s|, sign(s)(n - c)).
+  const double c = p_i.dot(p_t);
+  const double s = b.dot(p_i.cross(p_t));
+  const double n = std::sqrt(p_i.squaredNorm() * p_t.squaredNorm());
+  double w = c >= 0.0 ? n + c : std::abs(s);
+  double p = c >= 0.0 ? s : std::copysign(n - c, s);
+  const double len = std::sqrt(w * w + p * p);
+  w /= len;
+  p /= len;
+  const Rotation spin = Rotation::from_unit(Eigen::Quaterniond(w, p * b.x(), p * b.y(), p * b.z()));
+  return {swing, b, w, p, spin * swing};
 }
 
 Eigen::Matrix3d polar_factor_newton(const Eigen::Matrix3d& b) noexcept {
@@ -186,7 +196,7 @@ Result<FrameSolution> solve_scaled(const Frame& from, const Frame& to,
   }
   const Derivation d = derive(from, to, k);
   const Rotation r = d.rotation.canonical();
-  return FrameSolution{r, detail::make_swing_spin(d.swing, a, d.b, d.spin_angle_rad),
+  return FrameSolution{r, detail::make_swing_spin(d.swing, a, d.b, d.spin_w, d.spin_p),
                        from.rotated(d.swing), true, residual_rms(r, m_from, m_to)};
 }
 

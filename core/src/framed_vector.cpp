@@ -8,6 +8,19 @@
 #include "numeric.hpp"
 
 namespace swingspin {
+namespace {
+
+/// "where.field", built only on the error path.
+std::string field_name(std::string_view where, std::string_view field) {
+  std::string out;
+  if (!where.empty()) {
+    out.append(where).append(".");
+  }
+  out.append(field);
+  return out;
+}
+
+}  // namespace
 
 Result<FrameAxis> parse_frame_axis(std::string_view name) {
   if (name == "F1") {
@@ -68,7 +81,9 @@ Eigen::Matrix3d Frame::matrix() const noexcept {
 }
 
 Frame Frame::rotated(const Rotation& r) const noexcept {
-  return {r.apply(F1), r.apply(F2), r.apply(F3)};
+  // One matrix for several vectors is cheaper than a quaternion product each.
+  const Eigen::Matrix3d m = r.matrix();
+  return {m * F1, m * F2, m * F3};
 }
 
 double Frame::triple_product() const noexcept {
@@ -76,15 +91,13 @@ double Frame::triple_product() const noexcept {
 }
 
 Result<FrameCheck> check_frame(const Frame& frame, std::string_view where) {
-  const std::string prefix = where.empty() ? std::string() : std::string(where) + ".";
   for (const FrameAxis a : {FrameAxis::F1, FrameAxis::F2, FrameAxis::F3}) {
     const Eigen::Vector3d& v = frame.axis(a);
     if (!v.allFinite()) {
-      return Error{ErrorCode::non_finite, prefix + std::string(to_string(a)) + " is not finite"};
+      return Error{ErrorCode::non_finite, field_name(where, to_string(a)) + " is not finite"};
     }
     if (v.isZero(0.0)) {
-      return Error{ErrorCode::zero_length,
-                   prefix + std::string(to_string(a)) + " is the zero vector"};
+      return Error{ErrorCode::zero_length, field_name(where, to_string(a)) + " is the zero vector"};
     }
   }
   // On unit vectors, so that neither tiny nor huge frames under- or overflow.
@@ -105,23 +118,24 @@ Result<FrameCheck> check_frame(const Frame& frame, std::string_view where) {
 }
 
 Result<FrameCheck> check_framed_vector(const FramedVector& fv, std::string_view where) {
-  const std::string prefix = where.empty() ? std::string() : std::string(where) + ".";
   if (!fv.L.allFinite()) {
-    return Error{ErrorCode::non_finite, prefix + "L is not finite"};
+    return Error{ErrorCode::non_finite, field_name(where, "L") + " is not finite"};
   }
   if (!fv.E.allFinite()) {
-    return Error{ErrorCode::non_finite, prefix + "E is not finite"};
+    return Error{ErrorCode::non_finite, field_name(where, "E") + " is not finite"};
   }
   return check_frame(fv.F, where);
 }
 
 FramedVector FramedVector::rotated(const Rotation& r) const noexcept {
-  return {r.apply(L), r.apply(E), F.rotated(r)};
+  const Eigen::Matrix3d m = r.matrix();
+  return {m * L, m * E, Frame{m * F.F1, m * F.F2, m * F.F3}};
 }
 
 FramedVector FramedVector::rotated_about(const Rotation& r,
                                          const Eigen::Vector3d& center) const noexcept {
-  return {center + r.apply(L - center), r.apply(E), F.rotated(r)};
+  const Eigen::Matrix3d m = r.matrix();
+  return {center + m * (L - center), m * E, Frame{m * F.F1, m * F.F2, m * F.F3}};
 }
 
 FramedVector FramedVector::translated(const Eigen::Vector3d& offset) const noexcept {

@@ -1,6 +1,7 @@
 #include "swingspin/core/rotation.hpp"
 
 #include "numeric.hpp"
+#include "swingspin/core/swing_spin_detail.hpp"
 
 #include <array>
 #include <cassert>
@@ -78,23 +79,33 @@ Result<Rotation> Rotation::between(const Eigen::Vector3d& from, const Eigen::Vec
     return Error{ErrorCode::zero_length, n_from == 0.0 ? "first vector is the zero vector"
                                                        : "second vector is the zero vector"};
   }
-  const Eigen::Vector3d a = from / n_from;
-  const Eigen::Vector3d b = to / n_to;
+  return detail::between_unit(from / n_from, to / n_to);
+}
+
+namespace detail {
+
+Rotation between_unit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) noexcept {
   const double c = a.dot(b);
-  const Eigen::Vector3d axb = a.cross(b);
   if (c > -0.9) {
+    const Eigen::Vector3d axb = a.cross(b);
     // Well-conditioned: q = (1 + a.b, a x b) normalised is the half-angle
     // rotation (the square root of the unit ratio b / a).
-    return Rotation(Eigen::Quaterniond(1.0 + c, axb.x(), axb.y(), axb.z()).normalized());
+    return Rotation::from_unit(Eigen::Quaterniond(1.0 + c, axb.x(), axb.y(), axb.z()).normalized());
   }
-  // Near antiparallel, 1 + a.b loses its digits; the angle from atan2 does
-  // not.
-  const double s = axb.norm();
-  if (s == 0.0) {
-    return from_unit_axis_angle(any_perpendicular(a), std::numbers::pi);
+  // Near antiparallel, 1 + a.b loses its digits, and a x b its direction;
+  // the part of b across a keeps both to rounding: with u its direction,
+  // turning a by atan2(|b_perp|, a.b) about a x u lands on b.
+  Eigen::Vector3d b_perp = b - c * a;
+  b_perp -= b_perp.dot(a) * a;  // once more: rounding may leave a part along a
+  const double s = b_perp.norm();
+  if (s <= 1e-15) {  // at the rounding of unit vectors: exactly antiparallel
+    return Rotation::from_unit_axis_angle(any_perpendicular(a), std::numbers::pi);
   }
-  return from_unit_axis_angle(axb / s, std::atan2(s, c));
+  const Eigen::Vector3d u = b_perp / s;
+  return Rotation::from_unit_axis_angle(a.cross(u).normalized(), std::atan2(s, c));
 }
+
+}  // namespace detail
 
 Rotation Rotation::from_unit(const Eigen::Quaterniond& q) noexcept {
   assert(std::abs(q.norm() - 1.0) < 1e-6);

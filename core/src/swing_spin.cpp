@@ -25,12 +25,34 @@ std::string_view to_string(RotationKind kind) noexcept {
 namespace detail {
 
 SwingSpin make_swing_spin(const Rotation& swing, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                          double spin_angle_rad) noexcept {
-  // Wrap into (-pi, pi].
-  const double s = wrap_angle_rad(spin_angle_rad);
+                          double spin_w, double spin_p) noexcept {
+  // The canonical spin has w >= 0 (and p > 0 at w == 0, a half-turn taken as
+  // +pi), so 2 atan2(p, w) is already in (-pi, pi].
+  if (spin_w < 0.0) {
+    spin_w = -spin_w;
+    spin_p = -spin_p;
+  }
+  // A half-turn within rounding of w = 0 is +pi, never -pi.
+  if (spin_w <= 1e-15 && spin_p < 0.0) {
+    spin_w = 0.0;
+    spin_p = -spin_p;
+  }
   const Rotation sw = swing.canonical();
-  return SwingSpin{
-      sw, Rotation::from_unit_axis_angle(b, s).canonical(), a, b, sw.angle_rad(), sw.axis(), s};
+  const Eigen::Vector3d v = sw.eigen().vec();
+  const double v_norm = v.norm();
+  std::optional<Eigen::Vector3d> swing_axis;
+  if (v_norm > 0.0) {
+    swing_axis = v / v_norm;
+  }
+  const Rotation spin = Rotation::from_unit(
+      Eigen::Quaterniond(spin_w, spin_p * b.x(), spin_p * b.y(), spin_p * b.z()));
+  return SwingSpin{sw,
+                   spin.canonical(),
+                   a,
+                   b,
+                   2.0 * std::atan2(v_norm, sw.w()),
+                   swing_axis,
+                   2.0 * std::atan2(spin_p, spin_w)};
 }
 
 }  // namespace detail
@@ -46,20 +68,19 @@ Result<SwingSpin> decompose(const Rotation& r, const Eigen::Vector3d& axis) {
   const Eigen::Vector3d a = axis / n;
   const Eigen::Quaterniond& q = r.eigen();
   const double p = q.vec().dot(a);
-  const double twist_norm = std::hypot(q.w(), p);
+  const double twist_norm = std::sqrt(q.w() * q.w() + p * p);
   if (twist_norm <= kHalfTurnSwingTolerance) {
     // R reverses a: R is a half-turn about an axis perpendicular to a; that
     // half-turn is the swing, and there is no spin.
-    return detail::make_swing_spin(r, a, -a, 0.0);
+    return detail::make_swing_spin(r, a, -a, 1.0, 0.0);
   }
   // Swing-twist: twist about a, swing = q * twist^-1 (vector part _|_ a).
   const Eigen::Quaterniond twist(q.w() / twist_norm, p / twist_norm * a.x(), p / twist_norm * a.y(),
                                  p / twist_norm * a.z());
   const Rotation swing = Rotation::from_unit((q * twist.conjugate()).normalized());
   const Eigen::Vector3d b = swing.apply(a).normalized();
-  // spin = swing * twist * swing^-1: about b by the twist's angle.
-  const double spin_angle = 2.0 * std::atan2(p, q.w());
-  return detail::make_swing_spin(swing, a, b, spin_angle);
+  // spin = swing * twist * swing^-1: about b, with the twist's half-angle.
+  return detail::make_swing_spin(swing, a, b, q.w() / twist_norm, p / twist_norm);
 }
 
 RotationKind classify(const SwingSpin& s, double tolerance_rad) noexcept {

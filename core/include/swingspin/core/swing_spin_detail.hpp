@@ -5,9 +5,13 @@
 
 namespace swingspin::detail {
 
-/// swing carries unit a to unit b; the spin turns spin_angle_rad about b.
-/// Canonicalises both and wraps the angle into (-pi, pi].
+/// Rotation::between for unit, finite a and b (no checks).
+Rotation between_unit(const Eigen::Vector3d& a, const Eigen::Vector3d& b) noexcept;
+
+/// swing carries unit a to unit b; the spin is the rotation about b with
+/// half-angle cosine `spin_w` and sine `spin_p` (a unit pair). Canonicalises
+/// both and gives the spin angle in (-pi, pi].
 SwingSpin make_swing_spin(const Rotation& swing, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                          double spin_angle_rad) noexcept;
+                          double spin_w, double spin_p) noexcept;
 
 }  // namespace swingspin::detail
