@@ -12,7 +12,16 @@ target_include_directories(swingspin_frames_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(swingspin_frames_cli PUBLIC swingspin::core nlohmann_json::nlohmann_json)
 swingspin_target_defaults(swingspin_frames_cli)
 
-add_executable(swingspin swingspin/main.cpp)
-target_link_libraries(swingspin PRIVATE swingspin::frames_cli CLI11::CLI11)
+add_executable(swingspin
+  swingspin/demo_cmd.cpp
+  swingspin/drive_cmd.cpp
+  swingspin/main.cpp
+  swingspin/report.cpp
+  swingspin/rig_session.cpp)
+target_link_libraries(swingspin PRIVATE
+  swingspin::frames_cli swingspin::rigfile swingspin::sequence swingspin::sim swingspin::drivers
+  CLI11::CLI11)
+target_compile_definitions(swingspin PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 swingspin_target_defaults(swingspin)
 install(TARGETS swingspin RUNTIME DESTINATION bin)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/sequences DESTINATION share/swingspin)

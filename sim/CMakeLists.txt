@@ -1,4 +1,15 @@
-# swingspin::sim: simulated devices (arrives with the shoulder-model issue).
-add_library(swingspin_sim INTERFACE)
+# swingspin::sim: the in-process simulated rig (clock, servo bus, shoulder
+# model, IMU) behind the seams of core/include/swingspin/core/seams.hpp.
+add_library(swingspin_sim STATIC
+  src/shoulder_model.cpp
+  src/sim_clock.cpp
+  src/sim_imu.cpp
+  src/sim_rig.cpp
+  src/sim_servo_bus.cpp)
 add_library(swingspin::sim ALIAS swingspin_sim)
-target_link_libraries(swingspin_sim INTERFACE swingspin::core)
+target_include_directories(swingspin_sim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(swingspin_sim PUBLIC swingspin::core)
+target_compile_features(swingspin_sim PUBLIC cxx_std_20)
+swingspin_target_defaults(swingspin_sim)

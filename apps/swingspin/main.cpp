@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "demo_cmd.hpp"
+#include "drive_cmd.hpp"
 #include "frames_cmd.hpp"
 #include "swingspin/core/angles.hpp"
 
@@ -86,11 +88,66 @@ int main(int argc, char** argv) {
     sub->callback([&chosen, op = s.op] { chosen = op; });
   }
 
+  swingspin::app::DemoOptions demo_options;
+  CLI::App* demo = app.add_subcommand(
+      "demo",
+      "The main job: the shoulder model runs through Codman's paradox on the simulated rig "
+      "(three swings that add up to a 90 deg spin), then reaches the same end pose directly by "
+      "the swing-then-spin derivation of the essay.");
+  demo->add_option("--rig", demo_options.rig_path,
+                   "Rig file (TOML) of the model; default: rigs/gimbal_yxy.toml");
+  demo->add_flag("--json", demo_options.json, "One JSON object per line instead of tables");
+  demo->add_flag("--realtime", demo_options.realtime,
+                 "Pace the simulated rig to the wall clock (default: as fast as it goes)");
+  demo->add_option("--rate-hz", demo_options.rate_hz, "Control loop rate")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1000.0));
+
+  swingspin::app::DriveOptions drive_options;
+  CLI::App* drive = app.add_subcommand(
+      "drive",
+      "Move the rig (simulated today) to a target, or run a sequence file, with a progress "
+      "display and a summary. The rig starts with the arm hanging (the zero pose).");
+  drive->add_option("--rig", drive_options.rig_path, "Rig file (TOML); default: the gimbal");
+  drive
+      ->add_option("--isb", drive_options.isb_deg,
+                   "Target as ISB humerothoracic angles: PLANE ELEVATION AXIAL (deg; plane 0 = "
+                   "abduction, 90 = flexion; elevation positive raised; axial positive internal)")
+      ->expected(3);
+  drive
+      ->add_option("--quaternion", drive_options.quaternion,
+                   "Target q_thorax_humerus as W X Y Z (w first; normalised)")
+      ->expected(4);
+  drive
+      ->add_option("--axis-angle", drive_options.axis_angle,
+                   "Target as a rotation from the zero pose: X Y Z ANGLE_DEG (thorax axes)")
+      ->expected(4);
+  drive
+      ->add_option("--frame", drive_options.frame,
+                   "Target humerus frame F1 F2 F3 in thorax coordinates (9 numbers)")
+      ->expected(9);
+  drive->add_option("--sequence", drive_options.sequence_path,
+                    "Run a sequence file (see sequences/README.md)");
+  drive->add_option("--mode", drive_options.mode, "swing_then_spin, direct or joint")
+      ->capture_default_str();
+  drive->add_flag("--json", drive_options.json, "One JSON object per move and a summary");
+  drive->add_flag("--realtime", drive_options.realtime, "Pace the simulated rig to the wall clock");
+  drive->add_option("--rate-hz", drive_options.rate_hz, "Control loop rate")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1000.0));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
+  }
+
+  if (demo->parsed()) {
+    return swingspin::app::run_demo(demo_options);
+  }
+  if (drive->parsed()) {
+    return swingspin::app::run_drive(drive_options);
   }
 
   swingspin::cli::FramesOptions options;

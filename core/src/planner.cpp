@@ -60,6 +60,10 @@ constexpr double kJointStepRad = 0.01;
 /// An s-interval this short that still needs a bigger joint move is a jump.
 constexpr double kMinRefineInterval = 1e-9;
 constexpr std::size_t kMaxWaypoints = 400000;
+/// |R2 w3 x w1| below this: the pose is on a singular family, for the
+/// purpose of turning the aligned joints together (the orientation then
+/// changes by at most this times the turn).
+constexpr double kNearSingular = 1e-6;
 
 /// A geometric phase: orientations q(s), s in [0, 1].
 struct OrientationPhase {
@@ -174,14 +178,17 @@ class Builder {
       return refine(phase, index, mid, s_b);
     }
     // The joints must jump: possible only along a singular family at the
-    // orientation of the last waypoint, which leaves the orientation alone.
-    const IkSolutions here = inverse_kinematics(mechanism_, phase.at(s_a));
-    if (here.singular) {
-      JointAngles member = here.singular->at(next->at(0));
-      // Same 2 pi representatives as the neighbours.
-      for (std::size_t i = 0; i < 3; ++i) {
-        member[i] = (*next)[i] + wrap_angle_rad(member[i] - (*next)[i]);
-      }
+    // last waypoint (the moved third axis along the first), where t1 and t3
+    // turn together and leave the orientation alone.
+    const Eigen::Vector3d& w1 = mechanism_.axes_thorax[0];
+    const Eigen::Vector3d moved_w3 =
+        Rotation::from_unit_axis_angle(mechanism_.axes_thorax[1], last.angles[1])
+            .apply(mechanism_.axes_thorax[2]);
+    if (moved_w3.cross(w1).norm() <= kNearSingular) {
+      const double sign = moved_w3.dot(w1) > 0.0 ? 1.0 : -1.0;
+      // The member whose t1 is that of the next waypoint.
+      const double d1 = (*next)[0] - last.angles[0];
+      const JointAngles member{(*next)[0], last.angles[1], last.angles[2] - sign * d1};
       if (within_limits(rig_, member) && max_joint_move(member, *next) <= 10.0 * kJointStepRad) {
         add_joint_move(member, PlanPhase::reconfigure);
         push(*next, phase, index, s_b);

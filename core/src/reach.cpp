@@ -20,7 +20,9 @@ std::optional<double> fit_to_limits(double angle, double lo, double hi, double n
   std::optional<double> best;
   for (int k = -3; k <= 3; ++k) {
     const double a = angle + kTwoPi * k;
-    if (a >= lo - 1e-12 && a <= hi + 1e-12) {
+    // A target on a limit may compute a rounding beyond it: within 1e-7 rad
+    // it is taken as on the limit (and clamped there).
+    if (a >= lo - 1e-7 && a <= hi + 1e-7) {
       if (!best || std::abs(a - near) < std::abs(*best - near)) {
         best = std::clamp(a, lo, hi);
       }
@@ -187,13 +189,18 @@ Result<JointAngles> solve_ik_within_limits(const RigDescription& rig,
     stopped_by = "the axes of the mechanism (no joint angles give this orientation)";
   }
   const NearestReachable near = nearest_reachable(rig, q_thorax_humerus, current_rad);
+  // A target on a limit (or at a singular pose beside one) can compute a
+  // hair beyond it: what the limits allow within kReachTolerance is taken.
+  if (near.distance_rad <= kReachTolerance) {
+    return near.angles_rad;
+  }
   const Eigen::Vector4d q(
       near.q_thorax_humerus.canonical().w(), near.q_thorax_humerus.canonical().x(),
       near.q_thorax_humerus.canonical().y(), near.q_thorax_humerus.canonical().z());
   std::array<char, 160> buf{};
   std::snprintf(buf.data(), buf.size(),
                 "; the nearest reachable orientation is [%.6f, %.6f, %.6f, %.6f] (w first), "
-                "%.2f deg away",
+                "%.3g deg away",
                 q[0], q[1], q[2], q[3], rad_to_deg(near.distance_rad));
   return Error{ErrorCode::unreachable, "target unreachable: " + stopped_by + buf.data()};
 }

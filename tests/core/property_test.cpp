@@ -225,9 +225,13 @@ TEST(QuaternionProperty, RatioTimesAlphaIsBeta) {
     const Eigen::Vector3d alpha = rnd.vector();
     const Eigen::Vector3d beta = rnd.vector();
     const Quaternion q = ratio(beta, alpha).value();
-    // Plain product with the pure quaternion alpha, by the essay's formula.
+    // Plain product with the pure quaternion alpha, as quaternions and by
+    // the essay's component formula.
+    const Wxyz beta_wxyz{0.0, beta.x(), beta.y(), beta.z()};
+    ASSERT_LE(max_abs_diff4((q * Quaternion::pure(alpha)).wxyz(), beta_wxyz), 1e-15 * beta.norm())
+        << at(i) << "beta " << describe(beta) << " alpha " << describe(alpha);
     const Wxyz q_alpha = ref::hamilton_product(q.wxyz(), {0.0, alpha.x(), alpha.y(), alpha.z()});
-    ASSERT_LE(max_abs_diff4(q_alpha, {0.0, beta.x(), beta.y(), beta.z()}), 1e-15 * beta.norm())
+    ASSERT_LE(max_abs_diff4(q_alpha, beta_wxyz), 1e-15 * beta.norm())
         << at(i) << "beta " << describe(beta) << " alpha " << describe(alpha);
     const double expected_tensor = beta.norm() / alpha.norm();
     ASSERT_LE(std::abs(q.tensor() - expected_tensor), 1e-15 * expected_tensor) << at(i);

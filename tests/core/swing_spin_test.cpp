@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "core/reference.hpp"
 #include "swingspin/core/swing_spin.hpp"
@@ -107,6 +108,25 @@ TEST(DecomposeProperty, OnlyTheAxisDirectionMatters) {
       ASSERT_LE((scaled.axis_from - a).norm(), 1e-15) << at(i) << scale;
     }
   }
+}
+
+TEST(DecomposeProperty, TheMatrixChecksRejectWrongSplits) {
+  // The checks above can fail: a split in the other order, a spin turned
+  // the wrong way, or a swing about the wrong axis are each caught.
+  const Wxyz q = ref::axis_angle_wxyz(ref::kOblique, 2.0);
+  const Eigen::Vector3d a = Eigen::Vector3d::UnitX();
+  const SwingSpin good = decompose(rotation_of(q), a).value();
+  ASSERT_EQ(ref::swing_spin_defects(q, a, good, 1e-12), "");
+  SwingSpin swapped = good;
+  std::swap(swapped.swing, swapped.spin);
+  EXPECT_NE(ref::swing_spin_defects(q, a, swapped, 1e-12), "");
+  SwingSpin backwards = good;
+  backwards.spin_angle_rad = -good.spin_angle_rad;
+  backwards.spin = good.spin.inverse();
+  EXPECT_NE(ref::swing_spin_defects(q, a, backwards, 1e-12), "");
+  SwingSpin tilted = good;
+  tilted.swing_axis = (*good.swing_axis + Eigen::Vector3d(0.0, 0.0, 1e-9)).normalized();
+  EXPECT_NE(ref::swing_spin_defects(q, a, tilted, 1e-12), "");
 }
 
 // --- the kinds of rotation, built on purpose ----------------------------------

@@ -60,7 +60,8 @@ struct BusInfo {
   double max_units;
 };
 
-// Bridge PWM channels: the bridge firmware drives at most 16. Maestro: the
+// Bridge PWM channels: 0..15 until the bridge firmware (a later issue) fixes
+// its count. Maestro: the
 // Mini Maestro 24 has channels 0..23. Dynamixel Protocol 2.0: ids 0..252
 // (253 reserved, 254 broadcast); X-series position mode 0..4095 counts.
 // Pulses: 200..3000 us is wider than any hobby servo's extended 500..2500.
@@ -109,7 +110,7 @@ Result<ParsedServo> read_servo(const TableReader& s, double min_deg, double max_
   if (bus == kBuses.end()) {
     return s.error(
         ErrorCode::out_of_range, "bus",
-        "unknown bus \"" + *bus_name + "\"; expected \"bridge_pwm\", \"maestro\" or \"dynamixel\"");
+        "unknown bus \"" + *bus_name + R"("; expected "bridge_pwm", "maestro" or "dynamixel")");
   }
   const std::string address_key(bus->address_key);
   const std::string other_key(bus->other_key);
@@ -169,19 +170,23 @@ Result<ParsedServo> read_servo(const TableReader& s, double min_deg, double max_
   }
   const std::string accepted =
       format_number(bus->min_units) + ".." + format_number(bus->max_units) + " " + unit_name;
-  for (const auto& [key, value] : {std::pair{"min", *min_units}, std::pair{"max", *max_units}}) {
-    if (value < bus->min_units || value > bus->max_units) {
-      return s.error(ErrorCode::out_of_range, key,
-                     "must lie within " + accepted + " on " + *bus_name + ", got " +
-                         format_number(value) + " " + unit_name);
-    }
+  const auto outside = [&](std::string_view key, double value) {
+    return s.error(ErrorCode::out_of_range, key,
+                   "must lie within " + accepted + " on " + *bus_name + ", got " +
+                       format_number(value) + " " + unit_name);
+  };
+  if (*min_units < bus->min_units || *min_units > bus->max_units) {
+    return outside("min", *min_units);
+  }
+  if (*max_units < bus->min_units || *max_units > bus->max_units) {
+    return outside("max", *max_units);
   }
   if (!(*max_units > *min_units)) {
     return s.error(ErrorCode::out_of_range, "max",
                    "must be above servo.min (" + format_number(*min_units) + " " + unit_name +
                        "), got " + format_number(*max_units) + " " + unit_name);
   }
-  const double sign = static_cast<double>(*direction);
+  const auto sign = static_cast<double>(*direction);
   const double at_min = *zero + sign * *per_deg * min_deg;
   const double at_max = *zero + sign * *per_deg * max_deg;
   const double low = std::min(at_min, at_max);
@@ -434,7 +439,8 @@ Status read_sensor(const TableReader& root, RigDescription& rig) {
     }
     if (std::abs(norm - 1.0) > kUnitTolerance) {
       return s->error(ErrorCode::not_unit, "quaternion",
-                      "must be a unit quaternion [w, x, y, z] (to 7 digits), its norm is " +
+                      "must be a unit quaternion [w, x, y, z] (to 7 digits; or give axis + "
+                      "angle_deg), its norm is " +
                           format_number(norm));
     }
     auto r = Rotation::from_quaternion(value);
@@ -549,7 +555,7 @@ Result<RigDescription> parse_rig(std::string_view toml_text, const std::string& 
     }
     return detail::located_error(ErrorCode::parse, source_name, where.line, what);
   }
-  const TableReader root(document, "", source_name);
+  const TableReader root(document, "", "", source_name);
   if (auto keys = root.check_keys({"rig", "humerus", "sensor", "joint"}); !keys) {
     return keys.error();
   }

@@ -52,6 +52,14 @@ std::optional<double> as_number(const toml::node& node) noexcept {
   return std::nullopt;
 }
 
+// Appended piecewise: GCC 12 warns falsely (-Wrestrict) on "[" + string.
+std::string enclosed(std::string_view open, std::string_view body, std::string_view close) {
+  std::string out(open);
+  out += body;
+  out += close;
+  return out;
+}
+
 }  // namespace
 
 Error located_error(ErrorCode code, std::string_view source, std::uint32_t line,
@@ -77,8 +85,26 @@ std::string format_number(double value) {
   return {buffer.data(), written.ptr};
 }
 
-TableReader::TableReader(const toml::table& table, std::string path, std::string_view source)
-    : table_(&table), path_(std::move(path)), source_(source) {}
+TableReader::TableReader(const toml::table& table, std::string path, std::string header,
+                         std::string_view source)
+    : table_(&table), path_(std::move(path)), header_(std::move(header)), source_(source) {}
+
+std::string TableReader::header_path(std::string_view key) const {
+  // The header without brackets: "[[joint]]" -> "joint", "[joint.servo]" -> "joint.servo".
+  std::string_view parent(header_);
+  while (!parent.empty() && parent.front() == '[') {
+    parent.remove_prefix(1);
+  }
+  while (!parent.empty() && parent.back() == ']') {
+    parent.remove_suffix(1);
+  }
+  std::string out(parent);
+  if (!out.empty()) {
+    out += '.';
+  }
+  out += key;
+  return out;
+}
 
 bool TableReader::has(std::string_view key) const {
   return table_->contains(key);
@@ -143,8 +169,8 @@ Status TableReader::check_keys(std::initializer_list<std::string_view> known) co
 Result<const toml::node*> TableReader::require(std::string_view key) const {
   const toml::node* node = table_->get(key);
   if (node == nullptr) {
-    const std::string where = path_.empty() ? std::string("the document") : "[" + path_ + "]";
-    return error(ErrorCode::parse, key, "missing (required in " + where + ")");
+    const std::string where = header_.empty() ? std::string("at the top level") : "in " + header_;
+    return error(ErrorCode::parse, key, "missing (required " + where + ")");
   }
   return node;
 }
@@ -261,7 +287,7 @@ Result<TableReader> TableReader::table(std::string_view key) const {
   if (sub == nullptr) {
     return type_error(key, **node, "a table [" + key_path(key) + "]");
   }
-  return TableReader(*sub, key_path(key), source_);
+  return TableReader(*sub, key_path(key), enclosed("[", header_path(key), "]"), source_);
 }
 
 Result<std::vector<TableReader>> TableReader::tables(std::string_view key) const {
@@ -285,7 +311,7 @@ Result<std::vector<TableReader>> TableReader::tables(std::string_view key) const
           ErrorCode::parse, source_, line_or(element, line_of(key)),
           path + ": expected a table, got " + std::string(type_name(element.type())));
     }
-    out.emplace_back(*sub, path, source_);
+    out.emplace_back(*sub, path, enclosed("[[", header_path(key), "]]"), source_);
   }
   return out;
 }

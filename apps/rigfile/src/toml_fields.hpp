@@ -29,8 +29,10 @@ std::string format_number(double value);
 class TableReader {
  public:
   /// `path` is the table's key path: "" for the document, "rig",
-  /// "joint[2].servo".
-  TableReader(const toml::table& table, std::string path, std::string_view source);
+  /// "joint[2].servo"; `header` how the file names it ("[rig]",
+  /// "[[joint]]", "[joint.servo]"; "" for the document).
+  TableReader(const toml::table& table, std::string path, std::string header,
+              std::string_view source);
 
   [[nodiscard]] bool has(std::string_view key) const;
   /// The key's dotted path, e.g. "joint[2].servo.min".
@@ -67,12 +69,14 @@ class TableReader {
   [[nodiscard]] Result<std::vector<TableReader>> tables(std::string_view key) const;
 
  private:
+  [[nodiscard]] std::string header_path(std::string_view key) const;
   [[nodiscard]] Result<const toml::node*> require(std::string_view key) const;
   [[nodiscard]] Error type_error(std::string_view key, const toml::node& node,
                                  std::string_view expected) const;
 
   const toml::table* table_;
   std::string path_;
+  std::string header_;
   std::string_view source_;
 };
 

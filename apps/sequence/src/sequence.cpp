@@ -117,8 +117,66 @@ std::string default_name(const std::string& source_name) {
   return stem.empty() ? source_name : stem;
 }
 
-// The humerus long axis (Y, from the elbow up to the shoulder) and the arm
-// (shoulder to elbow, -Y) in thorax coordinates.
+std::string lower_case(std::string_view word) {
+  std::string out(word);
+  std::transform(out.begin(), out.end(), out.begin(), [](char c) {
+    return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c;
+  });
+  return out;
+}
+
+// Edit distance with adjacent transpositions (optimal string alignment),
+// for "did you mean" on a mistyped keyword: "wiat" is one edit from "wait".
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  const std::size_t width = b.size() + 1;
+  std::vector<std::size_t> d((a.size() + 1) * width);
+  const auto at = [&](std::size_t i, std::size_t j) -> std::size_t& { return d[i * width + j]; };
+  for (std::size_t i = 0; i <= a.size(); ++i) {
+    at(i, 0) = i;
+  }
+  for (std::size_t j = 0; j <= b.size(); ++j) {
+    at(0, j) = j;
+  }
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      at(i, j) = std::min({at(i - 1, j) + 1, at(i, j - 1) + 1, at(i - 1, j - 1) + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) {
+        at(i, j) = std::min(at(i, j), at(i - 2, j - 2) + 1);
+      }
+    }
+  }
+  return at(a.size(), b.size());
+}
+
+// The keyword a mistyped word most likely meant (case ignored, at most two
+// edits and fewer than half the word), or empty.
+std::string_view nearest_keyword(std::string_view word) {
+  const std::string lower = lower_case(word);
+  std::string_view best;
+  std::size_t best_distance = 3;
+  for (const Keyword& k : kKeywords) {
+    const std::size_t d = edit_distance(lower, k.name);
+    if (d < best_distance && 2 * d < k.name.size()) {
+      best = k.name;
+      best_distance = d;
+    }
+  }
+  return best;
+}
+
+// A number followed by a unit ("90deg", "2s"): the format wants the number
+// alone.
+bool is_unit_suffix(std::string_view suffix) {
+  constexpr std::array<std::string_view, 11> kUnits{"deg",      "degs",   "degree", "degrees",
+                                                    "\xC2\xB0", "rad",    "s",      "sec",
+                                                    "secs",     "second", "seconds"};
+  const std::string lower = lower_case(suffix);
+  return std::ranges::any_of(kUnits, [&](std::string_view unit) { return lower == unit; });
+}
+
+// The humerus long axis (Y, from the elbow up to the shoulder) in thorax
+// coordinates; the arm (shoulder to elbow) is its negative.
 Eigen::Vector3d long_axis(const Rotation& q_thorax_humerus) {
   return q_thorax_humerus * Eigen::Vector3d::UnitY();
 }
@@ -267,7 +325,7 @@ Status Parser::step(const std::vector<std::string_view>& words) {
 void Parser::push(StepKind kind, const Rotation& target, double wait_s) {
   Step s;
   s.kind = kind;
-  s.target = target;
+  s.target = target.canonical();  // w >= 0, the form swingspin shows and serialises
   s.mode = mode_;
   s.wait_s = wait_s;
   s.label = label_.value_or(std::string());
@@ -328,13 +386,14 @@ Result<double> Parser::number(std::string_view word, std::string_view keyword) c
   const auto [end, ec] = std::from_chars(first, last, v, std::chars_format::general);
   const std::string usage = " (" + std::string(usage_of(keyword)) + ")";
   if (ec == std::errc::result_out_of_range) {
-    return error(ErrorCode::out_of_range, in_quotes(word) + " is too large or too small a number");
+    return error(ErrorCode::out_of_range,
+                 in_quotes(word) + " is beyond the range of numbers this program can hold" + usage);
   }
   if (ec != std::errc{} || end != last) {
     std::string hint;
     if (word.find(',') != std::string_view::npos) {
       hint = ": separate numbers with spaces and write decimals with a point";
-    } else if (ec == std::errc{}) {
+    } else if (ec == std::errc{} && is_unit_suffix(std::string_view(end, last))) {
       hint = ": write the number alone (angles are in degrees, waits in seconds)";
     }
     return error(ErrorCode::parse, in_quotes(word) + " is not a number" + hint + usage);
@@ -410,12 +469,9 @@ Result<Rotation> Parser::target(const std::vector<std::string_view>& words) {
     return spin_target(words);
   }
   std::string message = "unknown keyword " + in_quotes(keyword);
-  std::string lower(keyword);
-  std::transform(lower.begin(), lower.end(), lower.begin(), [](char c) {
-    return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c;
-  });
-  if (lower != keyword && !usage_of(lower).empty()) {
-    message += " (keywords are lower case: " + in_quotes(lower) + ")";
+  if (const std::string_view near = nearest_keyword(keyword); !near.empty()) {
+    message += " (did you mean " + in_quotes(near) + "?";
+    message += lower_case(keyword) == near ? " keywords are lower case)" : ")";
   } else {
     message += " (expected one of:";
     for (const Keyword& k : kKeywords) {

@@ -84,8 +84,8 @@ class Plan {
  private:
   friend Result<Plan> plan_motion(const RigDescription&, const JointAngles&, const Rotation&,
                                   const PlanOptions&);
-  Plan(std::vector<PlanSample> samples, double period_s, Rotation target, SwingSpin split,
-       PlanMode mode)
+  Plan(std::vector<PlanSample> samples, double period_s, const Rotation& target,
+       const SwingSpin& split, PlanMode mode)
       : samples_(std::move(samples)),
         period_s_(period_s),
         target_(target),

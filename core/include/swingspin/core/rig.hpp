@@ -93,6 +93,9 @@ struct NearestReachable {
   double distance_rad = 0.0;  ///< angle from it to the target
 };
 
+/// Orientations this close (rad) to a reachable one count as reachable.
+inline constexpr double kReachTolerance = 1e-6;
+
 /// Joint angles that reach `q_thorax_humerus` within the rig's limits,
 /// nearest to `current_rad` (sum of squared joint moves; each angle may be
 /// taken modulo 2 pi to fit its limits). At a singular pose the free joint

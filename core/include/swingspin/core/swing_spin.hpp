@@ -47,11 +47,11 @@ enum class RotationKind : std::uint8_t {
 std::string_view to_string(RotationKind kind) noexcept;
 
 struct SwingSpin {
-  Rotation swing;                ///< R_SW, canonical (w >= 0)
-  Rotation spin;                 ///< R_SP, canonical (w >= 0)
-  Eigen::Vector3d axis_from;     ///< a, normalised
-  Eigen::Vector3d axis_to;       ///< b = R a, normalised: the spin's axis
-  double swing_angle_rad = 0.0;  ///< in [0, pi]
+  Rotation swing = Rotation::identity();                 ///< R_SW, canonical (w >= 0)
+  Rotation spin = Rotation::identity();                  ///< R_SP, canonical (w >= 0)
+  Eigen::Vector3d axis_from = Eigen::Vector3d::UnitY();  ///< a, normalised
+  Eigen::Vector3d axis_to = Eigen::Vector3d::UnitY();    ///< b = R a, normalised: the spin's axis
+  double swing_angle_rad = 0.0;                          ///< in [0, pi]
   /// Unit axis of the swing (perpendicular to a and b); absent when the
   /// swing angle is zero.
   std::optional<Eigen::Vector3d> swing_axis;

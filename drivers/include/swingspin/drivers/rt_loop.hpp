@@ -59,30 +59,39 @@ class RtLoop {
 
   /// Ticks every period until `tick()` returns false or stop() is called.
   /// `tick` must be real-time safe. Returns the number of ticks run.
+  /// Ticks every period until `tick()` returns false or stop() is called.
+  /// `tick` must be real-time safe. The grid of deadlines carries over from
+  /// one run() to the next (so bursts of ticks keep the period), unless the
+  /// caller paused for longer than a period, which starts a new grid.
+  /// Returns the number of ticks run.
   template <class Tick>
   std::uint64_t run(Tick&& tick) noexcept {
     stop_.store(false, std::memory_order_relaxed);
-    double deadline = clock_.now_s();
+    const double start = clock_.now_s();
+    if (!started_ || start > deadline_ + period_s_) {
+      deadline_ = start;
+      started_ = true;
+    }
     std::uint64_t n = 0;
     while (!stop_.load(std::memory_order_relaxed)) {
-      clock_.sleep_until(deadline);
+      clock_.sleep_until(deadline_);
       const double started = clock_.now_s();
       const auto t0 = std::chrono::steady_clock::now();
       const bool go_on = tick();
       const auto t1 = std::chrono::steady_clock::now();
-      record(started - deadline, std::chrono::duration<double>(t1 - t0).count());
+      record(started - deadline_, std::chrono::duration<double>(t1 - t0).count());
       ++n;
+      deadline_ += period_s_;
+      // A tick that ends past the next deadline has overrun: count the
+      // missed periods and keep the grid of absolute deadlines.
+      const double now = clock_.now_s();
+      if (now > deadline_ + period_s_) {
+        const double missed = std::floor((now - deadline_) / period_s_);
+        overruns_ += static_cast<std::uint64_t>(missed);
+        deadline_ += missed * period_s_;
+      }
       if (!go_on) {
         break;
-      }
-      deadline += period_s_;
-      // A tick that ends past the next deadline has overrun: count it and
-      // keep the grid of absolute deadlines (skipping the missed ones).
-      const double now = clock_.now_s();
-      if (now > deadline + period_s_) {
-        const double missed = std::floor((now - deadline) / period_s_);
-        overruns_ += static_cast<std::uint64_t>(missed);
-        deadline += missed * period_s_;
       }
     }
     return n;
@@ -101,6 +110,8 @@ class RtLoop {
   std::size_t next_ = 0;
   std::uint64_t recorded_ = 0;
   std::uint64_t overruns_ = 0;
+  double deadline_ = 0.0;
+  bool started_ = false;
   std::atomic<bool> stop_{false};
 };
 

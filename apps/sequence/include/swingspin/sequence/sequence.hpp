@@ -15,13 +15,19 @@
 // swing or spin it names).
 //
 // Errors: every error names the source and the line ("codman.seq:12: ...")
-// and quotes the offending word. Codes: parse (unknown keyword, wrong
-// number of arguments, a word that is not a number, a misplaced label or
-// header, a sequence with no moves), non_finite ("nan", "inf"), zero_length
-// (a zero axis, direction or quaternion), out_of_range (a negative wait,
-// an angle beyond its range, a swing axis that is not perpendicular to the
-// long axis, a `point` straight back along the long axis), not_found (a
-// file that cannot be read).
+// and quotes the offending word, except a sequence with no moves (source
+// only) and file-level errors (path only). Codes:
+//  - parse: unknown keyword, wrong number of arguments, a word that is not
+//    a number, unknown mode, a misplaced label or header, no moves, a file
+//    with NUL bytes;
+//  - non_finite: "nan", "inf";
+//  - zero_length: a zero axis, direction or quaternion;
+//  - out_of_range: a negative wait, a relative angle beyond 180 deg, an
+//    elevation outside 0..180 deg, a swing axis not perpendicular to the
+//    long axis, a `point` straight back along the arm, a number too large
+//    for a double, a file over kMaxSequenceFileBytes;
+//  - not_found: a file that does not exist, is a directory or cannot be
+//    read.
 //
 // Threading: pure functions over their arguments; not real-time safe
 // (they allocate). Parse before moving, never on the tick path.
@@ -47,7 +53,8 @@ std::string_view to_string(StepKind kind) noexcept;
 struct Step {
   StepKind kind = StepKind::move;
   /// For a move, the target q_thorax_humerus; for a wait, the target of the
-  /// step before it (the pose held), or the start orientation.
+  /// step before it (the pose held), or the start orientation. Canonical
+  /// (w >= 0).
   Rotation target = Rotation::identity();
   /// The mode in force at this step (the last `mode` line above it).
   PlanMode mode = PlanMode::swing_then_spin;

@@ -1,0 +1,224 @@
+#include "demo_cmd.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "report.hpp"
+#include "rig_session.hpp"
+#include "swingspin/core/angles.hpp"
+#include "swingspin/core/frame_solve.hpp"
+#include "swingspin/rigfile/rigfile.hpp"
+#include "swingspin/sequence/sequence.hpp"
+
+namespace swingspin::app {
+
+std::string data_path(const std::string& name) {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed =
+        (exe.parent_path() / ".." / "share" / "swingspin" / name).lexically_normal();
+    if (std::filesystem::is_directory(installed, ec)) {
+      return installed.string();
+    }
+  }
+  return (std::filesystem::path(SWINGSPIN_SOURCE_DIR) / name).string();
+}
+
+namespace {
+
+using nlohmann::json;
+
+void print_json(const json& j) {
+  std::cout << j.dump() << '\n' << std::flush;
+}
+
+json move_json(const char* event, const std::string& label, const MoveResult& m,
+               const Rotation& start) {
+  const SwingSpin rel = relative_to_start(start, m.reached);
+  return {{"event", event},
+          {"label", label},
+          {"target", {{"quaternion", quaternion_json(m.target)}, {"isb", isb_json(m.target)}}},
+          {"reached", {{"quaternion", quaternion_json(m.reached)}, {"isb", isb_json(m.reached)}}},
+          {"error_deg", rad_to_deg(m.error_rad)},
+          {"from_start",
+           {{"swing_deg", rad_to_deg(rel.swing_angle_rad)},
+            {"spin_deg", rad_to_deg(rel.spin_angle_rad)}}},
+          {"time_s", m.time_taken_s},
+          {"peak_speed_deg_s",
+           json::array({rad_to_deg(m.peak_speed_rad_s[0]), rad_to_deg(m.peak_speed_rad_s[1]),
+                        rad_to_deg(m.peak_speed_rad_s[2])})}};
+}
+
+void print_row(const std::string& index, const std::string& label, const MoveResult& m,
+               const Rotation& start) {
+  const SwingSpin rel = relative_to_start(start, m.reached);
+  const std::string shown = label.size() > 30 ? label.substr(0, 29) + "~" : label;
+  std::printf(" %2s  %-30s %s  %s  %6.3f  %6.1f %6.1f  %5.2f\n", index.c_str(), shown.c_str(),
+              isb_columns(m.target).c_str(), isb_columns(m.reached).c_str(),
+              rad_to_deg(m.error_rad), rad_to_deg(rel.swing_angle_rad),
+              rad_to_deg(rel.spin_angle_rad), m.time_taken_s);
+}
+
+}  // namespace
+
+int run_demo(const DemoOptions& options) {
+  const std::string rig_path =
+      options.rig_path.empty() ? rigfile::default_rig_path() : options.rig_path;
+  auto rig = rigfile::load_rig_file(rig_path);
+  if (!rig) {
+    std::cerr << "swingspin demo: " << rig.error().message << "\n";
+    return 1;
+  }
+  const std::string seq_path = data_path("sequences") + "/codman.seq";
+  SessionOptions so;
+  so.rate_hz = options.rate_hz;
+  so.realtime = options.realtime;
+  auto session = RigSession::open_simulated(*rig, so);
+  if (!session) {
+    std::cerr << "swingspin demo: " << session.error().message << "\n";
+    return 1;
+  }
+  RigSession& s = **session;
+  const Rotation start = s.measured_orientation();
+  auto seq = sequence::load_sequence_file(seq_path, start);
+  if (!seq) {
+    std::cerr << "swingspin demo: " << seq.error().message << "\n";
+    return 1;
+  }
+
+  if (options.json) {
+    print_json({{"event", "start"},
+                {"rig", rig->name},
+                {"rig_file", rig_path},
+                {"sequence", seq_path},
+                {"rate_hz", options.rate_hz},
+                {"backend", "simulated"},
+                {"start", {{"quaternion", quaternion_json(start)}, {"isb", isb_json(start)}}}});
+  } else {
+    std::printf("swingspin demo: Codman's paradox on the simulated rig\n\n");
+    std::printf("  rig       %s  (%s)\n", rig->name.c_str(), rig_path.c_str());
+    std::printf("  loop      %.0f Hz, simulated servos and sensor, no hardware\n", options.rate_hz);
+    std::printf("  sequence  %s\n\n", seq_path.c_str());
+    std::printf(
+        "The arm hangs at the side. It makes three swings, and none of them is a spin:\n\n");
+    std::printf(
+        "  #  move                            target (ISB, deg)      reached (ISB, deg)    "
+        "error   from the start    time\n");
+    std::printf(
+        "                                     plane   elev  axial    plane   elev  axial    "
+        "deg     swing   spin      s\n");
+  }
+
+  int index = 0;
+  MoveResult last;
+  for (const sequence::Step& step : seq->steps) {
+    if (step.kind == sequence::StepKind::wait) {
+      s.hold(step.wait_s);
+      continue;
+    }
+    auto m = s.move_to(step.target, step.mode);
+    if (!m) {
+      std::cerr << "swingspin demo: " << seq_path << ":" << step.line << ": " << m.error().message
+                << "\n";
+      return 1;
+    }
+    ++index;
+    last = *m;
+    const std::string label = step.label.empty() ? step.text : step.label;
+    if (options.json) {
+      json j = move_json("step", label, *m, start);
+      j["index"] = index;
+      print_json(j);
+    } else {
+      print_row(std::to_string(index), label, *m, start);
+    }
+  }
+
+  // The paradox, measured on the rig.
+  const Rotation codman_end = s.measured_orientation();
+  const SwingSpin paradox = relative_to_start(start, codman_end);
+  const Eigen::Vector3d long_axis_start = start.apply(humerus_long_axis());
+  const Eigen::Vector3d long_axis_end = codman_end.apply(humerus_long_axis());
+  const double axis_back_deg = rad_to_deg(
+      std::atan2(long_axis_start.cross(long_axis_end).norm(), long_axis_start.dot(long_axis_end)));
+
+  // The same end pose directly, by the essay's derivation.
+  const Eigen::Matrix3d m0 = start.matrix();
+  const Eigen::Matrix3d m1 = codman_end.matrix();
+  auto solved = solve_frames({m0.col(0), m0.col(1), m0.col(2)}, {m1.col(0), m1.col(1), m1.col(2)},
+                             {.axis = FrameAxis::F2});
+  if (!solved) {
+    std::cerr << "swingspin demo: " << solved.error().message << "\n";
+    return 1;
+  }
+  auto home = s.move_to(start, PlanMode::joint);
+  if (!home) {
+    std::cerr << "swingspin demo: going back to the start: " << home.error().message << "\n";
+    return 1;
+  }
+  auto direct = s.move_to(codman_end, PlanMode::swing_then_spin);
+  if (!direct) {
+    std::cerr << "swingspin demo: " << direct.error().message << "\n";
+    return 1;
+  }
+  const double agree_deg = rad_to_deg(direct->reached.angular_distance_rad(codman_end));
+  const drivers::LoopStats st = s.loop_stats();
+  const double speedup = s.wall_s() > 0.0 ? s.time_s() / s.wall_s() : 0.0;
+
+  if (options.json) {
+    print_json({{"event", "paradox"},
+                {"long_axis_from_start_deg", axis_back_deg},
+                {"axial_rotation_deg", rad_to_deg(paradox.spin_angle_rad)},
+                {"swing_deg", rad_to_deg(paradox.swing_angle_rad)}});
+    print_json({{"event", "frame_solve"},
+                {"swing_deg", rad_to_deg(solved->swing_spin.swing_angle_rad)},
+                {"spin_deg", rad_to_deg(solved->swing_spin.spin_angle_rad)},
+                {"kind", std::string(to_string(classify(solved->swing_spin, 1e-3)))}});
+    json d = move_json("direct", "swing then spin to the end pose", *direct, start);
+    d["from_codman_end_deg"] = agree_deg;
+    print_json(d);
+    print_json({{"event", "loop"},
+                {"ticks", st.ticks},
+                {"overruns", st.overruns},
+                {"tick_median_us", 1e6 * st.tick_median_s},
+                {"tick_p99_us", 1e6 * st.tick_p99_s},
+                {"tick_max_us", 1e6 * st.tick_max_s},
+                {"rig_time_s", s.time_s()},
+                {"wall_time_s", s.wall_s()},
+                {"speedup", speedup}});
+    return 0;
+  }
+  std::printf(
+      "\n  * at or near a singular pose (arm within 5 deg of hanging or overhead): the ISB\n"
+      "    plane and axial angles are not separately defined there (only their sum or\n"
+      "    difference is), which is why the essay's swing and spin are shown beside them.\n\n");
+  std::printf(
+      "Codman's paradox: the arm hangs at the side again (its long axis is %.2f deg from\n"
+      "where it started), yet it has turned %.1f deg about its long axis (%s rotation),\n"
+      "though no step spun it: three swings added up to a spin.\n\n",
+      axis_back_deg, rad_to_deg(paradox.spin_angle_rad),
+      paradox.spin_angle_rad < 0.0 ? "external" : "internal");
+  std::printf("The same end pose, reached directly as the essay derives it:\n");
+  std::printf(
+      "  the frame solve from the start to the end pose: swing %.1f deg, then a spin of\n"
+      "  %.1f deg about the long axis (%s)\n",
+      rad_to_deg(solved->swing_spin.swing_angle_rad), rad_to_deg(solved->swing_spin.spin_angle_rad),
+      std::string(to_string(classify(solved->swing_spin, 1e-3))).c_str());
+  std::printf(
+      "\n  #  move                            target (ISB, deg)      reached (ISB, deg)    "
+      "error   from the start    time\n");
+  print_row("", "back to the start (joint)", *home, start);
+  print_row("", "swing then spin to the end", *direct, start);
+  std::printf("\n  the direct move ends %.3f deg from Codman's end pose.\n\n", agree_deg);
+  std::printf(
+      "Loop: %llu ticks at %.0f Hz, %llu overruns; tick median %.1f us, p99 %.1f us, "
+      "max %.1f us;\n      %.1f s of rig time in %.3f s (%.0fx real time)\n",
+      static_cast<unsigned long long>(st.ticks), options.rate_hz,
+      static_cast<unsigned long long>(st.overruns), 1e6 * st.tick_median_s, 1e6 * st.tick_p99_s,
+      1e6 * st.tick_max_s, s.time_s(), s.wall_s(), speedup);
+  return 0;
+}
+
+}  // namespace swingspin::app

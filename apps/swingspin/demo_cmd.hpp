@@ -1,0 +1,22 @@
+// `swingspin demo`: Codman's paradox on the simulated rig, the main job.
+#pragma once
+
+#include <string>
+
+namespace swingspin::app {
+
+struct DemoOptions {
+  std::string rig_path;  ///< empty: the default rig
+  bool json = false;
+  bool realtime = false;
+  double rate_hz = 100.0;
+};
+
+/// Runs the demo, printing to standard output; returns the exit status.
+int run_demo(const DemoOptions& options);
+
+/// The shipped data folder `name` ("sequences", "rigs"): installed beside
+/// the executable (../share/swingspin/NAME) or in the source tree.
+std::string data_path(const std::string& name);
+
+}  // namespace swingspin::app

@@ -1,0 +1,25 @@
+// `swingspin drive`: move the rig to a target, or run a sequence file.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace swingspin::app {
+
+struct DriveOptions {
+  std::string rig_path;            ///< empty: the default rig
+  std::vector<double> isb_deg;     ///< plane, elevation, axial
+  std::vector<double> quaternion;  ///< w, x, y, z
+  std::vector<double> axis_angle;  ///< x, y, z, angle_deg (from the zero pose)
+  std::vector<double> frame;       ///< F1, F2, F3 (9 numbers, thorax coordinates)
+  std::string sequence_path;
+  std::string mode = "swing_then_spin";
+  bool json = false;
+  bool realtime = false;
+  double rate_hz = 100.0;
+};
+
+int run_drive(const DriveOptions& options);
+
+}  // namespace swingspin::app

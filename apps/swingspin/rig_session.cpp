@@ -1,0 +1,159 @@
+#include "rig_session.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace swingspin::app {
+namespace {
+
+/// The simulated rig's clock, slowed to the wall clock when asked.
+class PacedClock final : public Clock {
+ public:
+  explicit PacedClock(sim::SimClock& sim) : sim_(sim), wall0_(wall_.now_s() - sim.now_s()) {}
+  [[nodiscard]] double now_s() const noexcept override { return sim_.now_s(); }
+  void sleep_until(double t_s) noexcept override {
+    wall_.sleep_until(wall0_ + t_s);
+    sim_.sleep_until(t_s);
+  }
+
+ private:
+  sim::SimClock& sim_;
+  drivers::SystemClock wall_;
+  double wall0_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<RigSession>> RigSession::open_simulated(const RigDescription& rig,
+                                                               const SessionOptions& options) {
+  if (!(options.rate_hz >= 1.0 && options.rate_hz <= 1000.0)) {
+    return Error{ErrorCode::out_of_range, "the loop rate must be within 1..1000 Hz"};
+  }
+  std::unique_ptr<RigSession> s(new RigSession(rig, options));
+  auto sim = sim::SimRig::create(s->rig_, options.sim);
+  if (!sim) {
+    return sim.error();
+  }
+  s->sim_ = std::move(sim).value();
+  Clock* clock = &s->sim_->clock();
+  if (options.realtime) {
+    s->pacing_ = std::make_unique<PacedClock>(s->sim_->clock());
+    clock = s->pacing_.get();
+  }
+  s->controller_ = std::make_unique<Controller>(s->rig_, s->sim_->bus());
+  s->loop_ = std::make_unique<drivers::RtLoop>(*clock, 1.0 / options.rate_hz);
+  if (auto st = s->controller_->start(s->sim_->model().joint_angles_rad()); !st) {
+    return st.error();
+  }
+  return s;
+}
+
+Rotation RigSession::measured_orientation() const noexcept {
+  return sim_->model().q_thorax_humerus();
+}
+
+JointAngles RigSession::measured_angles_rad() const noexcept {
+  return sim_->model().joint_angles_rad();
+}
+
+double RigSession::time_s() const noexcept {
+  return sim_->clock().now_s();
+}
+
+void RigSession::run_ticks(std::size_t n) {
+  std::size_t left = n;
+  loop_->run([&]() noexcept {
+    (void)controller_->tick();
+    return --left > 0;
+  });
+}
+
+bool RigSession::settled() noexcept {
+  const JointAngles actual = sim_->model().joint_angles_rad();
+  const JointAngles& cmd = controller_->command_rad();
+  for (std::size_t i = 0; i < 3; ++i) {
+    // Within the servo's deadband (in joint terms) of the command.
+    const double deadband_rad = options_.sim.deadband_units.value_or(
+                                    rig_.joints[i].servo.bus == BusKind::dynamixel ? 1.0 : 5.0) /
+                                rig_.joints[i].servo.units_per_rad;
+    if (std::abs(actual[i] - cmd[i]) > deadband_rad + 1e-9) {
+      return false;
+    }
+  }
+  return true;
+}
+
+Result<MoveResult> RigSession::move_to(const Rotation& target, PlanMode mode,
+                                       const std::function<void(const MoveProgress&)>& progress) {
+  const auto w0 = std::chrono::steady_clock::now();
+  struct WallTimer {
+    std::chrono::steady_clock::time_point start;
+    double* total;
+    ~WallTimer() {
+      *total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+  } timer{w0, &wall_s_};
+  PlanOptions po;
+  po.mode = mode;
+  po.period_s = 1.0 / options_.rate_hz;
+  auto plan = plan_motion(rig_, controller_->command_rad(), target, po);
+  if (!plan) {
+    return plan.error();
+  }
+  if (!controller_->load_plan(&*plan)) {
+    return Error{ErrorCode::out_of_range, std::string("the controller refused the plan (") +
+                                              std::string(to_string(controller_->fault())) + ")"};
+  }
+  MoveResult r;
+  r.target = target;
+  r.plan_duration_s = plan->duration_s();
+  r.swing_spin = plan->swing_spin();
+  const double t0 = time_s();
+  const double dt = 1.0 / options_.rate_hz;
+  // Progress about 20 times a second of rig time, between bursts of ticks.
+  const auto burst = static_cast<std::size_t>(std::max(1.0, std::round(0.05 / dt)));
+  JointAngles last = measured_angles_rad();
+  auto track_speed = [&](double span_s) {
+    const JointAngles now = measured_angles_rad();
+    for (std::size_t i = 0; i < 3; ++i) {
+      r.peak_speed_rad_s[i] = std::max(r.peak_speed_rad_s[i], std::abs(now[i] - last[i]) / span_s);
+    }
+    last = now;
+  };
+  while (!controller_->plan_done() && controller_->state() == ControllerState::moving) {
+    for (std::size_t k = 0; k < burst && !controller_->plan_done(); ++k) {
+      run_ticks(1);
+      track_speed(dt);
+    }
+    if (progress) {
+      const PlanSample& s =
+          plan->at_tick(static_cast<std::size_t>(std::llround((time_s() - t0) / dt)));
+      progress(MoveProgress{std::min(1.0, (time_s() - t0) / std::max(dt, r.plan_duration_s)),
+                            s.phase, measured_orientation()});
+    }
+  }
+  if (controller_->state() == ControllerState::fault) {
+    return Error{ErrorCode::out_of_range, std::string("the controller stopped on a fault: ") +
+                                              std::string(to_string(controller_->fault()))};
+  }
+  const double deadline = time_s() + options_.settle_timeout_s;
+  while (!settled() && time_s() < deadline) {
+    run_ticks(1);
+    track_speed(dt);
+  }
+  r.time_taken_s = time_s() - t0;
+  r.reached = measured_orientation();
+  r.error_rad = r.reached.angular_distance_rad(target);
+  r.final_angles_rad = measured_angles_rad();
+  return r;
+}
+
+void RigSession::hold(double seconds) {
+  const auto n = static_cast<std::size_t>(std::llround(seconds * options_.rate_hz));
+  if (n > 0) {
+    run_ticks(n);
+  }
+}
+
+}  // namespace swingspin::app
