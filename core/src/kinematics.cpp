@@ -69,10 +69,21 @@ std::size_t pk_subproblem2(const Eigen::Vector3d& w1, const Eigen::Vector3d& w2,
   const double beta = (d * w1.dot(q) - w2.dot(p)) / denom;
   const Eigen::Vector3d w12 = w1.cross(w2);
   const double w12_sq = w12.squaredNorm();
-  double gamma_sq =
-      (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) / w12_sq;
-  const double tol = 1e-12 * std::max(1.0, p.squaredNorm());
-  if (gamma_sq < -tol) {
+  // |p| = |q| is needed for any solution.
+  const double scale = std::max(1.0, p.norm());
+  if (std::abs(p.norm() - q.norm()) > 1e-9 * scale) {
+    return 0;
+  }
+  // The part of c across w1 has the length of q's (a turn about w1 keeps
+  // it), and is beta (w2 - d w1) + gamma w12, so
+  //   gamma^2 = |w1 x q|^2 / |w12|^2 - beta^2.
+  // Taken from |w1 x q| rather than from |p|^2 - |alpha w1 + beta w2|^2, it
+  // keeps its digits where gamma is small: near the singular poses, where
+  // the difference form would lose half of them (an error of 1e-8 rad).
+  const double q_across = w1.cross(q).norm();
+  double gamma_sq = q_across * q_across / w12_sq - beta * beta;
+  const double tol = 1e-24 * scale * scale;
+  if (gamma_sq < -1e-12 * scale * scale) {
     return 0;
   }
   gamma_sq = std::max(gamma_sq, 0.0);

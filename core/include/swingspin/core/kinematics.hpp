@@ -77,7 +77,7 @@ struct IkSolutions {
 };
 
 /// Tolerance on |R2 w3 x w1| under which a pose is treated as singular.
-inline constexpr double kSingularTolerance = 1e-9;
+inline constexpr double kSingularTolerance = 1e-12;
 
 /// Every solution of forward_kinematics(m, t) = q_thorax_humerus.
 IkSolutions inverse_kinematics(const Mechanism& m, const Rotation& q_thorax_humerus) noexcept;

@@ -23,6 +23,8 @@ class Clock {
   Clock() = default;
   Clock(const Clock&) = delete;
   Clock& operator=(const Clock&) = delete;
+  Clock(Clock&&) = delete;
+  Clock& operator=(Clock&&) = delete;
   virtual ~Clock() = default;
   [[nodiscard]] virtual double now_s() const noexcept = 0;
   /// Blocks until now_s() >= t_s (a simulated clock simply advances).
@@ -51,6 +53,8 @@ class ServoBus {
   ServoBus() = default;
   ServoBus(const ServoBus&) = delete;
   ServoBus& operator=(const ServoBus&) = delete;
+  ServoBus(ServoBus&&) = delete;
+  ServoBus& operator=(ServoBus&&) = delete;
   virtual ~ServoBus() = default;
 
   /// Inactive -> Active: torque or pulses on, commands seeded from
@@ -82,6 +86,8 @@ class OrientationSensor {
   OrientationSensor() = default;
   OrientationSensor(const OrientationSensor&) = delete;
   OrientationSensor& operator=(const OrientationSensor&) = delete;
+  OrientationSensor(OrientationSensor&&) = delete;
+  OrientationSensor& operator=(OrientationSensor&&) = delete;
   virtual ~OrientationSensor() = default;
   /// The newest sample, or nullopt when there is none yet.
   [[nodiscard]] virtual std::optional<OrientationSample> read() noexcept = 0;
@@ -94,6 +100,8 @@ class DigitalInput {
   DigitalInput() = default;
   DigitalInput(const DigitalInput&) = delete;
   DigitalInput& operator=(const DigitalInput&) = delete;
+  DigitalInput(DigitalInput&&) = delete;
+  DigitalInput& operator=(DigitalInput&&) = delete;
   virtual ~DigitalInput() = default;
   /// True when asserted (for an e-stop: pressed), after debouncing.
   [[nodiscard]] virtual bool asserted() noexcept = 0;
@@ -104,6 +112,8 @@ class DigitalOutput {
   DigitalOutput() = default;
   DigitalOutput(const DigitalOutput&) = delete;
   DigitalOutput& operator=(const DigitalOutput&) = delete;
+  DigitalOutput(DigitalOutput&&) = delete;
+  DigitalOutput& operator=(DigitalOutput&&) = delete;
   virtual ~DigitalOutput() = default;
   virtual void set(bool on) noexcept = 0;
 };
