@@ -35,6 +35,7 @@ add_test(NAME frames_cli_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/frames_e2e.sh $<TARGET_FILE:swingspin>
           ${PROJECT_SOURCE_DIR}/examples)
 
+add_subdirectory(control)     # controller tick, loop, the chain on the simulated rig
 add_subdirectory(kinematics)  # kinematics, ISB angles, planner
 add_subdirectory(rigfile)
 add_subdirectory(sequence)

@@ -81,6 +81,7 @@ int run_demo(const DemoOptions& options) {
     return 1;
   }
   RigSession& s = **session;
+  RigSession::install_stop_signals();
   const Rotation start = s.measured_orientation();
   auto seq = sequence::load_sequence_file(seq_path, start);
   if (!seq) {
@@ -211,7 +212,10 @@ int run_demo(const DemoOptions& options) {
       "error   from the start    time\n");
   print_row("", "back to the start (joint)", *home, start);
   print_row("", "swing then spin to the end", *direct, start);
-  std::printf("\n  the direct move ends %.3f deg from Codman's end pose.\n\n", agree_deg);
+  std::printf(
+      "\n  the direct move ends %.3f deg from Codman's end pose (the hobby servos' 5 us\n"
+      "  deadband, about 0.5 deg, is the accuracy of this model).\n\n",
+      agree_deg);
   std::printf(
       "Loop: %llu ticks at %.0f Hz, %llu overruns; tick median %.1f us, p99 %.1f us, "
       "max %.1f us;\n      %.1f s of rig time in %.3f s (%.0fx real time)\n",

@@ -101,6 +101,7 @@ int run_drive(const DriveOptions& options) {
     return 1;
   }
   RigSession& s = **session;
+  RigSession::install_stop_signals();
   const Rotation start = s.measured_orientation();
 
   // Every target is resolved (and the file checked) before anything moves.

@@ -1,11 +1,19 @@
 #include "rig_session.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 
 namespace swingspin::app {
 namespace {
+
+std::atomic<bool> g_stop_requested{false};  // NOLINT: set by the signal handler
+
+extern "C" void on_stop_signal(int /*signal*/) {
+  g_stop_requested.store(true);
+}
 
 /// The simulated rig's clock, slowed to the wall clock when asked.
 class PacedClock final : public Clock {
@@ -64,6 +72,9 @@ double RigSession::time_s() const noexcept {
 void RigSession::run_ticks(std::size_t n) {
   std::size_t left = n;
   loop_->run([&]() noexcept {
+    if (g_stop_requested.load(std::memory_order_relaxed)) {
+      controller_->request_stop();
+    }
     (void)controller_->tick();
     return --left > 0;
   });
@@ -133,6 +144,10 @@ Result<MoveResult> RigSession::move_to(const Rotation& target, PlanMode mode,
                             s.phase, measured_orientation()});
     }
   }
+  if (controller_->state() == ControllerState::stopped) {
+    return Error{ErrorCode::out_of_range,
+                 "stopped: the e-stop latched (the rig holds where it was)"};
+  }
   if (controller_->state() == ControllerState::fault) {
     return Error{ErrorCode::out_of_range, std::string("the controller stopped on a fault: ") +
                                               std::string(to_string(controller_->fault()))};
@@ -147,6 +162,11 @@ Result<MoveResult> RigSession::move_to(const Rotation& target, PlanMode mode,
   r.error_rad = r.reached.angular_distance_rad(target);
   r.final_angles_rad = measured_angles_rad();
   return r;
+}
+
+void RigSession::install_stop_signals() {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
 }
 
 void RigSession::hold(double seconds) {

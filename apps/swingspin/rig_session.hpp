@@ -68,6 +68,10 @@ class RigSession {
   [[nodiscard]] double wall_s() const noexcept { return wall_s_; }
   [[nodiscard]] Controller& controller() noexcept { return *controller_; }
 
+  /// The host's e-stop: Ctrl-C (SIGINT) or SIGTERM latch the controller's
+  /// stop at the next tick (the handler only stores to an atomic flag).
+  static void install_stop_signals();
+
  private:
   RigSession(const RigDescription& rig, const SessionOptions& options)
       : rig_(rig), options_(options) {}

@@ -371,6 +371,10 @@ TEST(PadenKahan, Subproblem2HasNoSolutionWhenTheConesDoNotMeet) {
   EXPECT_EQ(pk_subproblem2(Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(),
                            Eigen::Vector3d(0.8, 0.6, 0.0), Eigen::Vector3d::UnitZ(), out),
             0U);
+  // Rotations keep lengths: Y cannot become 2 X.
+  EXPECT_EQ(pk_subproblem2(Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(),
+                           Eigen::Vector3d::UnitY(), 2.0 * Eigen::Vector3d::UnitX(), out),
+            0U);
 }
 
 TEST(PadenKahan, Subproblem2SolvesRandomObliqueAxes) {

@@ -6,8 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <optional>
 #include <string>
@@ -102,15 +102,19 @@ void expect_executable(const RigDescription& rig, const Plan& plan, const JointA
   }
 }
 
-/// Samples in the reconfigure phase change the joints, never the
-/// orientation.
+/// Samples in the reconfigure phase change the joints, not the
+/// orientation. On an exactly singular pose the family leaves it exactly
+/// alone; the planner also turns the aligned joints together within 1e-6
+/// (|R2 w3 x w1|) of one, where a turn d of joint 1 moves the humerus by at
+/// most about 1e-6 d: that much is allowed here.
 void expect_reconfiguration_keeps_orientation(const RigDescription& rig, const Plan& plan,
                                               const std::string& where) {
   const std::vector<PlanSample>& s = plan.samples();
   for (std::size_t k = 1; k < s.size(); ++k) {
     if (s[k].phase == PlanPhase::reconfigure && s[k - 1].phase == PlanPhase::reconfigure) {
+      const double turn = std::abs(s[k].angles_rad[0] - s[k - 1].angles_rad[0]);
       ASSERT_LE(angle_between(fk_matrix(rig, s[k].angles_rad), fk_matrix(rig, s[k - 1].angles_rad)),
-                kOrientationTol)
+                2e-6 * turn + 1e-12)
           << where << " sample " << k << ": reconfiguration moved the humerus";
     }
   }
@@ -441,6 +445,72 @@ TEST(PlanMotion, MovesThatPlanAtOneHundredHertzAlsoPlanAtOneKilohertz) {
   }
 }
 
+TEST(PlanMotion, SwingsSpinsAndBothTogetherPlanAtOneKilohertz) {
+  // 25 deg swings about random axes across the long axis, 25 deg spins
+  // about it, and the swing followed by the spin, from random starts: each
+  // move that plans at 100 Hz plans at 1 kHz, within every limit.
+  const RigDescription rig = test::gimbal_rig();
+  test::Random rnd(38);
+  const std::array<const char*, 3> kinds{"pure swing", "pure spin", "swing then spin"};
+  std::array<int, 3> compared{};
+  std::array<int, 3> refused{};
+  std::array<std::string, 3> first{};
+  for (int i = 0; i < 20; ++i) {
+    const JointAngles start = rnd.angles_within(rig);
+    const Rotation q0 = fk(rig, start);
+    const Eigen::Vector3d a = long_axis(q0);
+    const Eigen::Vector3d across = a.cross(rnd.unit_vector()).normalized();
+    const Eigen::Matrix3d swing = test::rodrigues(across, deg(25.0));
+    const Eigen::Matrix3d spin_now = test::rodrigues(a, deg(25.0));
+    const Eigen::Matrix3d spin_after = test::rodrigues(swing * a, deg(25.0));
+    const std::array<Eigen::Matrix3d, 3> moves{swing, spin_now, spin_after * swing};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const Rotation target = Rotation::from_matrix(moves[k] * matrix_of(q0)).value();
+      PlanOptions options;
+      if (!plan_motion(rig, start, target, options)) {
+        continue;
+      }
+      ++compared[k];
+      options.period_s = 0.001;
+      const std::string where = std::string(kinds[k]) + " from " + show(start);
+      auto fast = plan_motion(rig, start, target, options);
+      if (!fast) {
+        if (refused[k]++ == 0) {
+          first[k] = where + ": " + fast.error().message;
+        }
+        continue;
+      }
+      expect_executable(rig, *fast, start, target, 0.001, where);
+      expect_swing_then_spin(rig, *fast, target, where);
+      ASSERT_FALSE(HasFatalFailure());
+    }
+  }
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_GE(compared[k], 5) << kinds[k];
+    EXPECT_EQ(refused[k], 0) << kinds[k] << ": " << refused[k] << " of " << compared[k]
+                             << " refused at 1 kHz; first: " << first[k];
+  }
+}
+
+TEST(PlanMotion, PlansAtALowLimitFraction) {
+  // Any fraction in (0, 1] is a valid option; planning at 15 % of the
+  // limits just takes longer.
+  const RigDescription rig = test::gimbal_rig();
+  const JointAngles start{deg(20.0), deg(-45.0), deg(10.0)};
+  const Rotation target = test::orientation_of(rig, {deg(30.0), deg(-50.0), deg(0.0)});
+  for (const PlanMode mode : {PlanMode::swing_then_spin, PlanMode::direct, PlanMode::joint}) {
+    PlanOptions options;
+    options.mode = mode;
+    options.limit_fraction = 0.15;
+    auto plan = plan_motion(rig, start, target, options);
+    ASSERT_TRUE(plan.has_value()) << to_string(mode) << ": " << plan.error().message;
+    expect_executable(rig, *plan, start, target, 0.01, std::string(to_string(mode)));
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_LE(plan->peak_speed_rad_s()[i], 0.15 * rig.joints[i].max_speed_rad_s * 1.05);
+    }
+  }
+}
+
 TEST(PlanMotion, StayingPutIsAOneSamplePlan) {
   const RigDescription rig = test::gimbal_rig();
   const JointAngles start{deg(20.0), deg(-45.0), deg(10.0)};
@@ -531,26 +601,26 @@ TEST(PlanMotion, RefusesAPathThatLeavesTheLimitsAsOutOfRange) {
 TEST(PlanMotion, RefusingAPathThatLeavesTheLimitsNearTheHangingArmIsPrompt) {
   // The slerp passes the hanging arm where plane and axial would have to
   // swing round beyond their limits. Deciding that is a matter of
-  // milliseconds; the budget is generous (sanitizers slow everything).
+  // milliseconds of CPU; the budget is generous, ten times so under the
+  // sanitizers.
 #if defined(__SANITIZE_ADDRESS__)
-  constexpr double kBudget_s = 10.0;
-#else
   constexpr double kBudget_s = 1.0;
+#else
+  constexpr double kBudget_s = 0.1;
 #endif
   const RigDescription rig = test::gimbal_rig();
   const JointAngles start{deg(89.3), deg(-137.4), deg(1.5)};
   const Rotation target = test::orientation_of(rig, {deg(23.9), deg(0.38), deg(-91.6)});
   PlanOptions options;
   options.mode = PlanMode::direct;
-  const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t t0 = std::clock();
   auto plan = plan_motion(rig, start, target, options);
-  const double elapsed_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double elapsed_s = static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC;
   ASSERT_FALSE(plan.has_value());
   EXPECT_TRUE(refusal_confirmed(rig, ReferencePath(fk(rig, start), target), plan.error().message))
       << plan.error().message;
   EXPECT_LE(elapsed_s, kBudget_s) << "planning took " << elapsed_s
-                                  << " s to refuse: " << plan.error().message;
+                                  << " s of CPU to refuse: " << plan.error().message;
 }
 
 TEST(PlanMotion, RefusesNonFiniteCurrentAngles) {

@@ -5,9 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <limits>
 #include <optional>
 #include <string>
@@ -361,22 +361,21 @@ TEST(NearestReachable, IsNoWorseThanAGridSearchOverTheJointBox) {
 TEST(NearestReachable, IsPromptJustOutsideTheLimitsNearTheOverheadPose) {
   // Plane of elevation 1 deg below its -60 limit with the arm almost
   // straight up: the nearest pose is on the limit, 0.0017 deg away. A
-  // search over three angles needs milliseconds; the budget is generous
-  // (sanitizers slow everything down).
+  // search over three angles needs milliseconds of CPU; the budget is
+  // generous, ten times so under the sanitizers.
 #if defined(__SANITIZE_ADDRESS__)
-  constexpr double kBudget_s = 2.5;
+  constexpr double kBudget_s = 0.5;
 #else
-  constexpr double kBudget_s = 0.25;
+  constexpr double kBudget_s = 0.05;
 #endif
   const RigDescription rig = test::gimbal_rig();
   const Rotation target = test::orientation_of(rig, {deg(-61.0), deg(-179.9), deg(-5.0)});
-  const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t t0 = std::clock();
   const NearestReachable near = nearest_reachable(rig, target, {deg(40.0), deg(-90.0), deg(20.0)});
-  const double elapsed_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double elapsed_s = static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC;
   EXPECT_TRUE(test::in_limits(rig, near.angles_rad));
   EXPECT_LE(near.distance_rad, deg(0.01));
-  EXPECT_LE(elapsed_s, kBudget_s) << "nearest_reachable took " << elapsed_s << " s";
+  EXPECT_LE(elapsed_s, kBudget_s) << "nearest_reachable took " << elapsed_s << " s of CPU";
 }
 
 }  // namespace

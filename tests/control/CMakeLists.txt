@@ -1,0 +1,16 @@
+# The control layer: the controller's tick (real-time safety, command
+# checks, e-stop), the fixed-rate loop, and the whole chain (rig file,
+# sequence, planner, controller, loop, simulated rig) measured on the sim's
+# own forward kinematics.
+swingspin_gtest(control_tests
+  allocation_counter.cpp
+  tick_allocation_test.cpp
+  command_check_test.cpp
+  estop_test.cpp
+  rt_loop_test.cpp
+  chain_test.cpp
+  ${PROJECT_SOURCE_DIR}/apps/swingspin/rig_session.cpp)
+target_include_directories(control_tests PRIVATE ${PROJECT_SOURCE_DIR}/apps/swingspin)
+target_link_libraries(control_tests PRIVATE
+  swingspin::core swingspin::sim swingspin::drivers swingspin::rigfile swingspin::sequence)
+target_compile_definitions(control_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
