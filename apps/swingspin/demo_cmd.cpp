@@ -145,9 +145,10 @@ int run_demo(const DemoOptions& options) {
   const double axis_back_deg = rad_to_deg(
       std::atan2(long_axis_start.cross(long_axis_end).norm(), long_axis_start.dot(long_axis_end)));
 
-  // The same end pose directly, by the essay's derivation.
+  // The same end pose directly, by the essay's derivation: from the start
+  // to the end pose the sequence commanded.
   const Eigen::Matrix3d m0 = start.matrix();
-  const Eigen::Matrix3d m1 = codman_end.matrix();
+  const Eigen::Matrix3d m1 = last.target.matrix();
   auto solved = solve_frames({m0.col(0), m0.col(1), m0.col(2)}, {m1.col(0), m1.col(1), m1.col(2)},
                              {.axis = FrameAxis::F2});
   if (!solved) {
@@ -159,7 +160,7 @@ int run_demo(const DemoOptions& options) {
     std::cerr << "swingspin demo: going back to the start: " << home.error().message << "\n";
     return 1;
   }
-  auto direct = s.move_to(codman_end, PlanMode::swing_then_spin);
+  auto direct = s.move_to(last.target, PlanMode::swing_then_spin);
   if (!direct) {
     std::cerr << "swingspin demo: " << direct.error().message << "\n";
     return 1;

@@ -13,6 +13,9 @@ SwingSpin relative_to_start(const Rotation& start, const Rotation& now) {
   return decompose(now * start.inverse(), start.apply(humerus_long_axis())).value();
 }
 
+// va_list is an array type on x86-64; its decay into the v*printf calls is
+// how the C interface is meant to be used.
+// NOLINTBEGIN(cppcoreguidelines-pro-bounds-array-to-pointer-decay)
 std::string format(const char* fmt, ...) {
   std::va_list args;
   va_start(args, fmt);
@@ -25,6 +28,7 @@ std::string format(const char* fmt, ...) {
   va_end(args);
   return out;
 }
+// NOLINTEND(cppcoreguidelines-pro-bounds-array-to-pointer-decay)
 
 namespace {
 

@@ -98,13 +98,14 @@ bool RigSession::settled() noexcept {
 Result<MoveResult> RigSession::move_to(const Rotation& target, PlanMode mode,
                                        const std::function<void(const MoveProgress&)>& progress) {
   const auto w0 = std::chrono::steady_clock::now();
-  struct WallTimer {
-    std::chrono::steady_clock::time_point start;
-    double* total;
-    ~WallTimer() {
-      *total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-  } timer{w0, &wall_s_};
+  auto result = move_to_timed(target, mode, progress);
+  wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  return result;
+}
+
+Result<MoveResult> RigSession::move_to_timed(
+    const Rotation& target, PlanMode mode,
+    const std::function<void(const MoveProgress&)>& progress) {
   PlanOptions po;
   po.mode = mode;
   po.period_s = 1.0 / options_.rate_hz;

@@ -76,6 +76,8 @@ class RigSession {
   RigSession(const RigDescription& rig, const SessionOptions& options)
       : rig_(rig), options_(options) {}
   bool settled() noexcept;
+  Result<MoveResult> move_to_timed(const Rotation& target, PlanMode mode,
+                                   const std::function<void(const MoveProgress&)>& progress);
   void run_ticks(std::size_t n);
 
   RigDescription rig_;

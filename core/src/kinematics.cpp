@@ -116,8 +116,8 @@ IkSolutions inverse_kinematics(const Mechanism& m, const Rotation& q_thorax_hume
     const Eigen::Vector3d moved_w3 = r2.apply(w3);
     if (std::isnan(sp2[k][0]) || moved_w3.cross(w1).norm() <= kSingularTolerance) {
       // The moved third axis lies along the first: a one-parameter family.
-      const Rotation r12 = r2;  // t1 = 0
-      const double t3 = pk_subproblem1(w3, u, r12.inverse().apply(g_u)).value_or(0.0);
+      // t1 = 0: R1 R2 = R2.
+      const double t3 = pk_subproblem1(w3, u, r2.inverse().apply(g_u)).value_or(0.0);
       result.singular = SingularFamily{wrap_angle_rad(t2), wrap_angle_rad(t3),
                                        moved_w3.dot(w1) > 0.0 ? 1.0 : -1.0};
       result.count = 0;

@@ -162,9 +162,9 @@ class Builder {
     const Waypoint last = points_.back();
     auto next = solve(phase, s_b, last.angles);
     if (!next) {
-      return Error{next.error().code, std::string(to_string(phase.kind)) +
-                                          " phase leaves the rig's limits at " + percent(s_b) +
-                                          " of it: " + next.error().message};
+      return Error{ErrorCode::out_of_range, std::string(to_string(phase.kind)) +
+                                                " phase leaves the rig's limits at " +
+                                                percent(s_b) + " of it: " + next.error().message};
     }
     if (max_joint_move(last.angles, *next) <= kJointStepRad) {
       push(*next, phase, index, s_b);
@@ -201,8 +201,9 @@ class Builder {
     }
     return Error{ErrorCode::out_of_range,
                  std::string(to_string(phase.kind)) + " phase: at " + percent(s_a) +
-                     " of it the joints would have to jump (the path meets a singular pose "
-                     "the mechanism cannot turn through); try mode joint, or split the move"};
+                     " of it the joints would have to jump to another solution of the "
+                     "inverse kinematics (a joint limit or a singular pose cuts the path); "
+                     "try mode joint, or split the move"};
   }
 
   void push(const JointAngles& angles, const OrientationPhase& phase, int index, double s) {
@@ -261,7 +262,10 @@ std::pair<double, double> accel_interval(const Eigen::Vector3d& d, const Eigen::
   return {lo, hi};
 }
 
-Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const Limits& lim) {
+/// `stops`: vertices where the motion comes to rest (the corners between
+/// phases, which no finite acceleration turns at speed).
+Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const std::vector<bool>& stops,
+                         const Limits& lim) {
   const std::size_t n = pts.size();
   TimeLaw law;
   law.lambda.assign(n, 0.0);
@@ -276,11 +280,17 @@ Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const Limits& 
   // Curvature at interior vertices.
   std::vector<Eigen::Vector3d> curv(n, Eigen::Vector3d::Zero());
   for (std::size_t k = 1; k + 1 < n; ++k) {
-    curv[k] = (dir[k] - dir[k - 1]) / (0.5 * (len[k - 1] + len[k]));
+    if (!stops[k]) {
+      curv[k] = (dir[k] - dir[k - 1]) / (0.5 * (len[k - 1] + len[k]));
+    }
   }
   // Speed limit at each vertex, from the adjacent segments' directions.
   std::vector<double> cap(n, kInf);
   for (std::size_t k = 0; k < n; ++k) {
+    if (stops[k]) {
+      cap[k] = 0.0;
+      continue;
+    }
     for (const std::size_t seg : {k == 0 ? 0 : k - 1, std::min(k, n - 2)}) {
       for (Eigen::Index i = 0; i < 3; ++i) {
         const double di = std::abs(dir[seg](i));
@@ -461,20 +471,46 @@ Result<Plan> plan_motion(const RigDescription& rig, const JointAngles& current_r
     Plan plan(std::move(samples), options.period_s, q_target, split, options.mode);
     return plan;
   }
+  // A segment with rest at both ends (a whole phase in one segment) gets a
+  // midpoint, so that it can speed up and slow down again.
+  auto is_stop = [&](std::size_t k) {
+    return k == 0 || k + 1 == pts.size() || pts[k].kind != pts[k + 1].kind;
+  };
+  for (std::size_t k = 0; k + 1 < pts.size(); ++k) {
+    if (is_stop(k) && is_stop(k + 1)) {
+      const Waypoint& wa = pts[k];
+      const Waypoint& wb = pts[k + 1];
+      Waypoint mid = wb;
+      for (std::size_t i = 0; i < 3; ++i) {
+        mid.angles[i] = 0.5 * (wa.angles[i] + wb.angles[i]);
+      }
+      const double s0 = wa.phase == wb.phase ? wa.s : 0.0;
+      mid.s = 0.5 * (s0 + wb.s);
+      pts.insert(pts.begin() + static_cast<std::ptrdiff_t>(k + 1), mid);
+      ++k;
+    }
+  }
   std::vector<Eigen::Vector3d> poly;
   poly.reserve(pts.size());
   for (const Waypoint& w : pts) {
     poly.emplace_back(w.angles[0], w.angles[1], w.angles[2]);
   }
+  // Rest between phases (reconfigure, swing, spin): their corner in joint
+  // space cannot be taken at speed.
+  std::vector<bool> stops(pts.size(), false);
+  for (std::size_t k = 1; k + 1 < pts.size(); ++k) {
+    stops[k] = pts[k].kind != pts[k + 1].kind;
+  }
 
   std::string failure;
-  for (double fraction = options.limit_fraction; fraction > 0.2; fraction *= 0.8) {
+  double fraction = options.limit_fraction;
+  for (int attempt = 0; attempt < 4; ++attempt, fraction *= 0.8) {
     Limits lim;
     for (std::size_t i = 0; i < 3; ++i) {
       lim.speed[i] = fraction * rig.joints[i].max_speed_rad_s;
       lim.accel[i] = fraction * rig.joints[i].max_accel_rad_s2;
     }
-    auto law = time_law(poly, lim);
+    auto law = time_law(poly, stops, lim);
     if (!law) {
       return law.error();
     }

@@ -120,10 +120,13 @@ NearestReachable nearest_reachable(const RigDescription& rig, const Rotation& q_
   for (std::size_t s = 0; s < n; ++s) {
     JointAngles a = starts[s];
     double d = distance(a);
-    // Projected coordinate descent with a shrinking step.
-    for (double step = 0.2; step > 1e-9; step *= 0.5) {
+    // Projected coordinate descent with a shrinking step, bounded in work:
+    // along the valley of a singular family it would otherwise zig-zag for
+    // a long time for little gain.
+    int budget = 3000;
+    for (double step = 0.2; step > 1e-9 && budget > 0; step *= 0.5) {
       bool improved = true;
-      while (improved) {
+      while (improved && budget-- > 0) {
         improved = false;
         for (std::size_t i = 0; i < 3; ++i) {
           for (const double dir : {1.0, -1.0}) {

@@ -1,11 +1,17 @@
 # swingspin_bench: Google Benchmark programs timing the core next to the
-# obvious Eigen code for the same result (docs/PERFORMANCE.md). Built into
-# build/bin with the rest; deliberately not a CTest test (timings are not
-# pass/fail). Run it through tools/bench.
+# obvious Eigen code for the same result, and the shoulder model (IK, the
+# control tick, plans, the simulated rig) against the issue's goals
+# (docs/PERFORMANCE.md). Built into build/bin with the rest; deliberately
+# not a CTest test (timings are not pass/fail). Run it through tools/bench.
 find_package(benchmark REQUIRED)
 
 add_executable(swingspin_bench
   core_bench.cpp
-  frame_solve_bench.cpp)
-target_link_libraries(swingspin_bench PRIVATE swingspin::core benchmark::benchmark_main)
+  frame_solve_bench.cpp
+  rig_bench.cpp)
+target_link_libraries(swingspin_bench PRIVATE
+  swingspin::core swingspin::sim swingspin::rigfile swingspin::sequence
+  benchmark::benchmark_main)
+# rig_bench.cpp reads rigs/*.toml and sequences/codman.seq from the source tree.
+target_compile_definitions(swingspin_bench PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 swingspin_target_defaults(swingspin_bench)

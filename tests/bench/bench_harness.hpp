@@ -35,19 +35,48 @@ template <class Case, class Op>
   }
 }
 
-/// With SWINGSPIN_BENCH_ITERATIONS=N in the environment every benchmark runs
-/// exactly N iterations (one run, no estimation rounds), so that an
-/// instruction count under callgrind can be divided by a known number of
-/// operations (tools/bench --instructions). Without it Google Benchmark
-/// picks the count from --benchmark_min_time as usual.
-inline void apply_bench_options(benchmark::internal::Benchmark* b) {
-  const char* env = std::getenv("SWINGSPIN_BENCH_ITERATIONS");
-  if (env != nullptr && *env != '\0') {
-    const long long n = std::stoll(env);
-    if (n > 0) {
-      b->Iterations(static_cast<benchmark::IterationCount>(n));
-    }
+/// The work of one operation, out of line, so that callgrind can count
+/// exactly it in benchmarks whose timed loop does more than the operation
+/// (a manually timed tick, a plan cycled through its cases; tools/bench
+/// --instructions counts inside `counted` and inside time_over_cases, which
+/// therefore never call one another).
+template <class Op>
+[[gnu::noinline]] auto counted(Op&& op) {
+  return op();
+}
+
+/// Iteration counts for an instruction count (tools/bench --instructions):
+///  - SWINGSPIN_BENCH_CYCLES=k: every benchmark runs exactly k cycles
+///    through its inputs, `cycle` iterations each (kInputCount for the
+///    benchmarks of time_over_cases), one run, no estimation rounds, so that
+///    the difference between two counts can be divided by a known number of
+///    operations;
+///  - SWINGSPIN_BENCH_ITERATIONS=N: exactly N iterations (wins over the
+///    cycles).
+/// Without either, Google Benchmark picks the count from
+/// --benchmark_min_time as usual.
+inline void apply_bench_options_with_cycle(benchmark::internal::Benchmark* b,
+                                           benchmark::IterationCount cycle) {
+  const auto read = [](const char* name) -> long long {
+    const char* env = std::getenv(name);
+    return env != nullptr && *env != '\0' ? std::stoll(env) : 0;
+  };
+  if (const long long n = read("SWINGSPIN_BENCH_ITERATIONS"); n > 0) {
+    b->Iterations(static_cast<benchmark::IterationCount>(n));
+  } else if (const long long k = read("SWINGSPIN_BENCH_CYCLES"); k > 0) {
+    b->Iterations(static_cast<benchmark::IterationCount>(k) * cycle);
   }
+}
+
+/// For Apply(): benchmarks over kInputCount cases.
+inline void apply_bench_options(benchmark::internal::Benchmark* b) {
+  apply_bench_options_with_cycle(b, static_cast<benchmark::IterationCount>(kInputCount));
+}
+
+/// For Apply(): benchmarks whose inputs repeat every Cycle iterations.
+template <benchmark::IterationCount Cycle>
+void apply_bench_options_cycle(benchmark::internal::Benchmark* b) {
+  apply_bench_options_with_cycle(b, Cycle);
 }
 
 }  // namespace swingspin::bench

@@ -162,6 +162,17 @@ inline double spin_relative_to(const Eigen::Matrix3d& r, const Eigen::Vector3d& 
   return signed_angle_about(r * swing.transpose(), b);
 }
 
+/// Forward kinematics by the product of exponentials, with matrices:
+/// R(w1, t1) R(w2, t2) R(w3, t3) R_zero, the axes in thorax coordinates at
+/// the zero pose.
+inline Eigen::Matrix3d fk_matrix(const RigDescription& rig, const JointAngles& angles_rad) {
+  Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+  for (std::size_t i = 0; i < 3; ++i) {
+    m = m * rot(rig.joints[i].axis_thorax, angles_rad[i]);
+  }
+  return m * rig.q_thorax_humerus_zero.matrix();
+}
+
 // --- a tick-by-tick driver of Controller + SimRig ---------------------------
 
 /// Runs Controller ticks on a simulated rig the way RtLoop over the sim's

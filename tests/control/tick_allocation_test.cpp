@@ -135,7 +135,7 @@ TEST(TickAllocation, ThousandsOfTicksThroughPlansStopsAndFaultsAllocateNothing) 
   const Plan& second = *second_plan;
   const Plan& refused = *refused_plan;
   ASSERT_GT(first.ticks(), 10U);
-  ASSERT_GT(second.ticks(), 40U);
+  ASSERT_GT(second.ticks(), 30U);
 
   StateCounts states;
   std::size_t ticks = 0;

@@ -38,6 +38,16 @@ inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
 /// The seed of every random sweep: a failure's case index reproduces with it.
 inline constexpr std::uint64_t kSeed = 0x4b494e454du;  // "KINEM"
 
+/// The number of cases of the slow sweeps (IK within limits, planning): a
+/// quarter under the sanitizers, which slow them about tenfold.
+inline constexpr int sweep_cases(int release_cases) {
+#if defined(__SANITIZE_ADDRESS__)
+  return release_cases / 4;
+#else
+  return release_cases;
+#endif
+}
+
 inline constexpr double deg(double angle_deg) {
   return angle_deg * (kPi / 180.0);
 }

@@ -355,7 +355,7 @@ Tally run_random_plans(const RigDescription& rig, PlanMode mode, int cases, doub
   return tally;
 }
 
-constexpr int kPlanCases = 100;
+constexpr int kPlanCases = test::sweep_cases(100);
 constexpr double kAnywhere = 10.0;  // rad: no joint limit on the spread
 
 void expect_tally(const Tally& t, const RigDescription& rig, int min_planned) {

@@ -150,7 +150,7 @@ TEST(SolveIkWithinLimits, ChoosesTheReachableSolutionNearestTheCurrentPose) {
     test::Random rnd(21);
     int reachable = 0;
     int unreachable = 0;
-    for (int i = 0; i < 2000; ++i) {
+    for (int i = 0; i < test::sweep_cases(2000); ++i) {
       // Targets from angles up to 40 deg beyond the limits: some unreachable.
       JointAngles t{};
       for (std::size_t j = 0; j < 3; ++j) {
@@ -179,8 +179,8 @@ TEST(SolveIkWithinLimits, ChoosesTheReachableSolutionNearestTheCurrentPose) {
       ASSERT_LE(squared_move(*got, current), squared_move(*expected, current) + 1e-9)
           << where << " got " << show(*got) << ", nearer: " << show(*expected);
     }
-    EXPECT_GT(reachable, 400) << r.rig.name;
-    EXPECT_GT(unreachable, 40) << r.rig.name;
+    EXPECT_GT(reachable, test::sweep_cases(400)) << r.rig.name;
+    EXPECT_GT(unreachable, test::sweep_cases(40)) << r.rig.name;
   }
 }
 
@@ -338,7 +338,7 @@ TEST(NearestReachable, IsNoWorseThanAGridSearchOverTheJointBox) {
   for (const NamedRig& r : both_rigs()) {
     test::Random rnd(24);
     int checked = 0;
-    for (int i = 0; i < 400 && checked < 12; ++i) {
+    for (int i = 0; i < 400 && checked < test::sweep_cases(12); ++i) {
       const JointAngles t = rnd.angles(-kPi, kPi);
       if (singularity_measure(r.rig, t[1]) < 1e-4 ||
           reference_best(r.rig, t, r.third_along_first, t).has_value()) {
@@ -354,7 +354,7 @@ TEST(NearestReachable, IsNoWorseThanAGridSearchOverTheJointBox) {
       expect_nearest_no_worse_than_grid(r.rig, target, seed, where);
       ++checked;
     }
-    EXPECT_EQ(checked, 12) << r.rig.name;
+    EXPECT_EQ(checked, test::sweep_cases(12)) << r.rig.name;
   }
 }
 
