@@ -96,12 +96,14 @@ int run_demo(const DemoOptions& options) {
                 {"sequence", seq_path},
                 {"rate_hz", options.rate_hz},
                 {"backend", "simulated"},
+                {"timing", s.realtime_report()},
                 {"start", {{"quaternion", quaternion_json(start)}, {"isb", isb_json(start)}}}});
   } else {
     std::printf("swingspin demo: Codman's paradox on the simulated rig\n\n");
     std::printf("  rig       %s  (%s)\n", rig->name.c_str(), rig_path.c_str());
     std::printf("  loop      %.0f Hz, simulated servos and sensor, no hardware\n", options.rate_hz);
-    std::printf("  sequence  %s\n\n", seq_path.c_str());
+    std::printf("  sequence  %s\n", seq_path.c_str());
+    std::printf("  timing    %s\n\n", s.realtime_report().c_str());
     std::printf(
         "The arm hangs at the side. It makes three swings, and none of them is a spin:\n\n");
     std::printf(

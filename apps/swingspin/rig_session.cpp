@@ -48,6 +48,9 @@ Result<std::unique_ptr<RigSession>> RigSession::open_simulated(const RigDescript
   if (options.realtime) {
     s->pacing_ = std::make_unique<PacedClock>(s->sim_->clock());
     clock = s->pacing_.get();
+    s->realtime_ = drivers::try_realtime(50);
+  } else {
+    s->realtime_.report = "simulated clock (as fast as it goes): no real-time scheduling needed";
   }
   s->controller_ = std::make_unique<Controller>(s->rig_, s->sim_->bus());
   s->loop_ = std::make_unique<drivers::RtLoop>(*clock, 1.0 / options.rate_hz);

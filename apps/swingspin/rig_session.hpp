@@ -67,6 +67,9 @@ class RigSession {
   /// speed-up over real time).
   [[nodiscard]] double wall_s() const noexcept { return wall_s_; }
   [[nodiscard]] Controller& controller() noexcept { return *controller_; }
+  /// What the real-time set-up did (only tried when pacing to the wall
+  /// clock; a simulated clock needs no priority).
+  [[nodiscard]] const std::string& realtime_report() const noexcept { return realtime_.report; }
 
   /// The host's e-stop: Ctrl-C (SIGINT) or SIGTERM latch the controller's
   /// stop at the next tick (the handler only stores to an atomic flag).
@@ -87,6 +90,7 @@ class RigSession {
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<drivers::RtLoop> loop_;
   double wall_s_ = 0.0;
+  drivers::RealtimeSetup realtime_;
 };
 
 }  // namespace swingspin::app

@@ -295,6 +295,24 @@ TEST(Chain, APathThatLeavesTheLimitsToAReachableTargetIsOutOfRangeNotUnreachable
   EXPECT_NE(swing.error().message.find("swing"), std::string::npos) << swing.error().message;
 }
 
+TEST(Chain, AMoveWhileTheStopIsLatchedIsAnErrorThatSaysSoAndNothingMoves) {
+  const RigDescription rig = load_rig(kGimbalRig);
+  auto session = open_session(rig);
+  ASSERT_NE(session, nullptr);
+  app::RigSession& s = *session;
+  auto pre = s.move_to(rotation_of(isb_matrix(90, 45, 0)), PlanMode::swing_then_spin);
+  ASSERT_TRUE(pre.has_value()) << pre.error().message;
+  s.controller().request_stop();
+  s.hold(0.1);
+  const JointAngles before = s.measured_angles_rad();
+  auto refused = s.move_to(rotation_of(isb_matrix(0, 60, 0)), PlanMode::swing_then_spin);
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_NE(refused.error().message.find("stop"), std::string::npos)
+      << "the message should say the e-stop is latched: " << refused.error().message;
+  EXPECT_EQ(s.measured_angles_rad(), before);
+  EXPECT_EQ(to_string(s.controller().state()), "stopped");
+}
+
 TEST(Chain, RefusedSequenceMovesOnTheSecondRigLeaveTheSessionsRigStill) {
   const RigDescription rig = load_rig(kZxyRig);
   std::size_t refused = 0;

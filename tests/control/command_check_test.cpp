@@ -207,8 +207,8 @@ TEST(CommandChecks, AMoveThatEndsAtAJointLimitOnTheEndOfTheServoRangeCompletes) 
   auto turned = d.move_to(isb_target(0, 90, 95 + 1e-6), PlanMode::joint, 20);
   ASSERT_TRUE(turned.has_value()) << turned.error().message;
   EXPECT_EQ(turned->final_angles_rad()[2], rig.joints[2].max_rad);
-  EXPECT_EQ(d.controller().fault(), ControlFault::none) << to_string(d.controller().fault());
-  EXPECT_EQ(d.controller().state(), ControllerState::idle);
+  EXPECT_EQ(to_string(d.controller().fault()), "none");
+  EXPECT_EQ(to_string(d.controller().state()), "idle");
 }
 
 // --- the guard on the tick --------------------------------------------
