@@ -116,6 +116,10 @@ Result<MoveResult> RigSession::move_to_timed(
   if (!plan) {
     return plan.error();
   }
+  if (controller_->state() == ControllerState::stopped) {
+    return Error{ErrorCode::out_of_range,
+                 "the e-stop is latched: acknowledge it before moving (nothing moved)"};
+  }
   if (!controller_->load_plan(&*plan)) {
     return Error{ErrorCode::out_of_range, std::string("the controller refused the plan (") +
                                               std::string(to_string(controller_->fault())) + ")"};

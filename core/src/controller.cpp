@@ -1,5 +1,6 @@
 #include "swingspin/core/controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace swingspin {
@@ -56,10 +57,14 @@ std::optional<ServoBus::Units> Controller::to_units(const JointAngles& angles_ra
       return std::nullopt;
     }
     units[i] = j.servo.to_units(a);
-    if (!std::isfinite(units[i]) || units[i] < j.servo.min_units || units[i] > j.servo.max_units) {
+    // A joint limit that maps onto the end of the servo range may round a
+    // hair past it: within 1e-9 units it is the end (as check_rig allows).
+    if (!std::isfinite(units[i]) || units[i] < j.servo.min_units - 1e-9 ||
+        units[i] > j.servo.max_units + 1e-9) {
       *why = ControlFault::servo_limit;
       return std::nullopt;
     }
+    units[i] = std::clamp(units[i], j.servo.min_units, j.servo.max_units);
   }
   return units;
 }

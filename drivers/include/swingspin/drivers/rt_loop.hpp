@@ -85,7 +85,7 @@ class RtLoop {
       // A tick that ends past the next deadline has overrun: count the
       // missed periods and keep the grid of absolute deadlines.
       const double now = clock_.now_s();
-      if (now > deadline_ + period_s_) {
+      if (now >= deadline_ + period_s_) {
         const double missed = std::floor((now - deadline_) / period_s_);
         overruns_ += static_cast<std::uint64_t>(missed);
         deadline_ += missed * period_s_;
