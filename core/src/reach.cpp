@@ -3,7 +3,9 @@
 #include <cstdio>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/rig.hpp"
@@ -163,6 +165,10 @@ Result<JointAngles> solve_ik_within_limits(const RigDescription& rig,
                    rig.joints[2].name + ") at this singular pose";
     }
   }
+  // The first joint that stops a solution, for the message; the message
+  // itself is built only when no solution fits (the success path formats
+  // nothing and allocates nothing).
+  std::optional<std::pair<std::size_t, std::size_t>> first_stop;  // solution, joint
   for (std::size_t k = 0; k < ik.count; ++k) {
     JointAngles a{};
     bool ok = true;
@@ -172,10 +178,8 @@ Result<JointAngles> solve_ik_within_limits(const RigDescription& rig,
           fit_to_limits(ik.solutions[k][i], j.min_rad, j.max_rad, current_rad[i]);
       if (!t) {
         ok = false;
-        if (stopped_by.empty()) {
-          stopped_by = "joint " + std::to_string(i + 1) + " (" + j.name + ") would need " +
-                       format_deg(ik.solutions[k][i]) + " deg, outside " + format_deg(j.min_rad) +
-                       ".." + format_deg(j.max_rad) + " deg";
+        if (!first_stop) {
+          first_stop = std::make_pair(k, i);
         }
       } else {
         a[i] = *t;
@@ -187,6 +191,13 @@ Result<JointAngles> solve_ik_within_limits(const RigDescription& rig,
   }
   if (best.cost < kInf) {
     return best.angles;
+  }
+  if (stopped_by.empty() && first_stop) {
+    const auto [k, i] = *first_stop;
+    const JointSpec& j = rig.joints[i];
+    stopped_by = "joint " + std::to_string(i + 1) + " (" + j.name + ") would need " +
+                 format_deg(ik.solutions[k][i]) + " deg, outside " + format_deg(j.min_rad) + ".." +
+                 format_deg(j.max_rad) + " deg";
   }
   if (stopped_by.empty()) {
     stopped_by = "the axes of the mechanism (no joint angles give this orientation)";

@@ -7,15 +7,16 @@
 // docs/PERFORMANCE.md says what each benchmark computes and holds the
 // measured table.
 //
-// As in core_bench.cpp, every benchmark first checks its inputs: both IK
-// sides reach every target (to 1e-9 rad, on an independent Eigen forward
-// kinematics) and give the same joint angles; every plan reaches its
-// target, starts where it should and keeps every joint within its limits of
-// angle, speed and acceleration at every sample (finite differences
-// computed here); a tick writes the plan's own samples, converted to servo
-// units here, and nothing is refused; Codman's sequence ends with the arm
-// hanging turned 90 deg about its long axis, measured on the simulated
-// rig. A failed check skips the benchmark with an error.
+// As in core_bench.cpp, every benchmark first checks its inputs: every IK
+// side reaches every target (to 1e-9 rad, on an independent Eigen forward
+// kinematics), and the solution within the limits nearest the start is the
+// one the target was made from; every plan reaches its target, starts
+// where it should and keeps every joint within its limits of angle, speed
+// and acceleration at every sample (finite differences computed here); a
+// tick writes the plan's own samples, converted to servo units here, and
+// nothing is refused; Codman's sequence ends with the arm hanging turned
+// 90 deg about its long axis, measured on the simulated rig. A failed check
+// skips the benchmark with an error.
 
 #include <algorithm>
 #include <array>
@@ -582,6 +583,8 @@ void bm_tick_alone(benchmark::State& state) {
       t->controller->state() != ControllerState::idle) {
     state.SkipWithError("the controller left its plan (fault or stop)");
   }
+  const TickPlans& p = tick_plans();
+  state.counters["plan_ticks"] = 0.5 * static_cast<double>(p.a->ticks() + p.b->ticks());
 }
 
 /// SimRig::advance (one period of servo physics: 20 substeps of 0.5 ms)
@@ -606,6 +609,8 @@ void bm_tick_with_physics(benchmark::State& state) {
       t->controller->state() != ControllerState::idle) {
     state.SkipWithError("the controller left its plan (fault or stop)");
   }
+  const TickPlans& p = tick_plans();
+  state.counters["plan_ticks"] = 0.5 * static_cast<double>(p.a->ticks() + p.b->ticks());
 }
 
 /// The floor of the two above: the clock reads and the call with no work.
@@ -648,6 +653,7 @@ struct PlanSet {
   bool ok = false;
   double mean_duration_s = 0.0;
   double mean_samples = 0.0;
+  double drawn = 0.0;  ///< random cases: pairs drawn to find them (0: not random)
 };
 
 /// Plans every case in `mode` and checks each (plan_is_sound).
@@ -684,19 +690,25 @@ std::vector<PlanCase> codman_first_move() {
   return {PlanCase{{0.0, 0.0, 0.0}, to_rotation(q), q}};
 }
 
+struct RandomPlanCases {
+  std::vector<PlanCase> cases;
+  std::size_t drawn = 0;  ///< pairs drawn to find them
+};
+
 /// Random starts and targets, both uniform within the limits (10 deg in),
 /// kept when all three modes can plan the move (a path in orientation
 /// space may leave the limits or meet a singular pose it cannot turn
 /// through; the planner refuses those, and the comparison needs the same
 /// cases in every mode).
-std::vector<PlanCase> random_plan_cases() {
-  std::vector<PlanCase> out;
+RandomPlanCases random_plan_cases() {
+  RandomPlanCases out;
   const Result<RigDescription>& rig = gimbal_rig();
   if (!rig) {
     return out;
   }
   std::mt19937_64 rng(kSeed + 12);
-  while (out.size() < kPlanCases) {
+  while (out.cases.size() < kPlanCases) {
+    ++out.drawn;
     const JointAngles start = random_angles(*rig, rng, deg_to_rad(10.0));
     const JointAngles goal = random_angles(*rig, rng, deg_to_rad(10.0));
     const Eigen::Quaterniond q = fk_reference(*rig, goal);
@@ -706,14 +718,14 @@ std::vector<PlanCase> random_plan_cases() {
       all = all && plan_motion(*rig, c.start, c.target, plan_options(mode, kPlanPeriodS));
     }
     if (all) {
-      out.push_back(c);
+      out.cases.push_back(c);
     }
   }
   return out;
 }
 
-const std::vector<PlanCase>& random_cases() {
-  static const std::vector<PlanCase> cases = random_plan_cases();
+const RandomPlanCases& random_cases() {
+  static const RandomPlanCases cases = random_plan_cases();
   return cases;
 }
 
@@ -725,7 +737,11 @@ const PlanSet& codman_plans() {
 
 template <PlanMode Mode>
 const PlanSet& random_plans() {
-  static const PlanSet set = check_plans(random_cases(), Mode);
+  static const PlanSet set = [] {
+    PlanSet s = check_plans(random_cases().cases, Mode);
+    s.drawn = static_cast<double>(random_cases().drawn);
+    return s;
+  }();
   return set;
 }
 
@@ -747,6 +763,9 @@ void bm_plan(benchmark::State& state) {
   }
   state.counters["plan_s"] = set.mean_duration_s;
   state.counters["samples"] = set.mean_samples;
+  if (set.drawn > 0.0) {
+    state.counters["pairs_drawn"] = set.drawn;
+  }
 }
 
 BENCHMARK(bm_plan<PlanMode::swing_then_spin, codman_plans<PlanMode::swing_then_spin>>)
@@ -905,6 +924,10 @@ void bm_codman_sequence(benchmark::State& state) {
 
 BENCHMARK(bm_codman_sequence<100>)
     ->Name("codman_sequence/100Hz")
+    ->Unit(benchmark::kMillisecond)
+    ->Apply(apply_bench_options_cycle<1>);
+BENCHMARK(bm_codman_sequence<1000>)
+    ->Name("codman_sequence/1000Hz")
     ->Unit(benchmark::kMillisecond)
     ->Apply(apply_bench_options_cycle<1>);
 
