@@ -88,8 +88,8 @@ bool RigSession::settled() noexcept {
   const JointAngles& cmd = controller_->command_rad();
   for (std::size_t i = 0; i < 3; ++i) {
     // Within the servo's deadband (in joint terms) of the command.
-    const double deadband_rad = sim_->bus().config().servos[i].deadband_units /
-                                rig_.joints[i].servo.units_per_rad;
+    const double deadband_rad =
+        sim_->bus().config().servos[i].deadband_units / rig_.joints[i].servo.units_per_rad;
     if (std::abs(actual[i] - cmd[i]) > deadband_rad + 1e-9) {
       return false;
     }
