@@ -10,6 +10,7 @@
 #include <limits>
 #include <string>
 
+#include "core/case_helpers.hpp"
 #include "core/reference.hpp"
 #include "swingspin/core/frame_solve.hpp"
 
@@ -29,9 +30,7 @@ std::string sci(double x) {
   return buf;
 }
 
-std::string at(int i) {
-  return "case " + std::to_string(i) + " of seed " + std::to_string(ref::kSeed) + ": ";
-}
+using test::at;
 
 Eigen::Index column(FrameAxis k) {
   return static_cast<Eigen::Index>(k);

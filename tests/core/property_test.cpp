@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/case_helpers.hpp"
 #include "core/reference.hpp"
 #include "swingspin/core/frame_solve.hpp"
 #include "swingspin/core/quaternion.hpp"
@@ -20,25 +21,10 @@ using ref::kPi;
 using ref::max_abs_diff;
 using ref::Wxyz;
 
-std::string at(int i) {
-  return "case " + std::to_string(i) + " of seed " + std::to_string(ref::kSeed) + ": ";
-}
-
-Rotation rotation_of(const Wxyz& q) {
-  return Rotation::from_wxyz(q[0], q[1], q[2], q[3]).value();
-}
-
-Wxyz negated(const Wxyz& q) {
-  return {-q[0], -q[1], -q[2], -q[3]};
-}
-
-double max_abs_diff4(const Wxyz& p, const Wxyz& q) {
-  double d = 0.0;
-  for (std::size_t k = 0; k < 4; ++k) {
-    d = std::max(d, std::abs(p[k] - q[k]));
-  }
-  return d;
-}
+using test::at;
+using test::max_abs_diff4;
+using test::negated;
+using test::rotation_of;
 
 // --- rotations against matrices ---------------------------------------------
 
