@@ -35,13 +35,14 @@ add_test(NAME frames_cli_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/frames_e2e.sh $<TARGET_FILE:swingspin>
           ${PROJECT_SOURCE_DIR}/examples)
 
+add_subdirectory(support)     # shared test support: the allocation counter, the pty interposer
 add_subdirectory(control)     # controller tick, loop, the chain on the simulated rig
 add_subdirectory(kinematics)  # kinematics, ISB angles, planner
 add_subdirectory(rigfile)
 add_subdirectory(sequence)
 add_subdirectory(sim)
 # Areas of the drivers issue and later, each in its own folder.
-foreach(area support transport servo_drivers sensor_drivers sim_wire firmware readout readout_app web integration)
+foreach(area transport servo_drivers sensor_drivers sim_wire firmware readout readout_app web integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -3,7 +3,6 @@
 # sequence, planner, controller, loop, simulated rig) measured on the sim's
 # own forward kinematics.
 swingspin_gtest(control_tests
-  allocation_counter.cpp
   tick_allocation_test.cpp
   command_check_test.cpp
   estop_test.cpp
@@ -11,5 +10,5 @@ swingspin_gtest(control_tests
   chain_test.cpp)
 target_link_libraries(control_tests PRIVATE
   swingspin::session swingspin::core swingspin::sim swingspin::drivers swingspin::rigfile
-  swingspin::sequence)
+  swingspin::sequence swingspin_allocation_counter)
 target_compile_definitions(control_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -6,7 +6,7 @@
 //
 // The three real-time rules and how each is covered:
 //  - no allocation: measured here, with the global operator new of this
-//    binary replaced by a counting one (allocation_counter.cpp);
+//    binary replaced by a counting one (tests/support/allocation_counter.cpp);
 //  - no exceptions: every call on the tick path is noexcept, asserted at
 //    compile time below (a throw inside would terminate, never unwind into
 //    the loop);
@@ -28,8 +28,8 @@
 #include <utility>
 #include <vector>
 
-#include "allocation_counter.hpp"
 #include "control_fixtures.hpp"
+#include "support/allocation_counter.hpp"
 #include "swingspin/core/controller.hpp"
 #include "swingspin/core/planner.hpp"
 #include "swingspin/drivers/rt_loop.hpp"

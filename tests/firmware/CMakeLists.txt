@@ -10,10 +10,10 @@ target_link_libraries(bridge_protocol_tests PRIVATE swingspin::bridge_protocol)
 # The host driver (BridgeBus, BridgeImu) against a stand-in firmware on an
 # in-memory stream: exact bytes, lifecycle, faults, allocation-free ticks.
 swingspin_gtest(bridge_driver_tests
-  bridge_bus_test.cpp
-  ${PROJECT_SOURCE_DIR}/tests/control/allocation_counter.cpp)
+  bridge_bus_test.cpp)
 target_include_directories(bridge_driver_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(bridge_driver_tests PRIVATE swingspin::drivers swingspin::bridge_protocol)
+target_link_libraries(bridge_driver_tests PRIVATE
+  swingspin::drivers swingspin::bridge_protocol swingspin_allocation_counter)
 
 get_property(_fw_available GLOBAL PROPERTY SWINGSPIN_FIRMWARE_AVAILABLE)
 if(_fw_available AND TARGET swingspin::firmware_sim)

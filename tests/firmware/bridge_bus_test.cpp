@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "control/allocation_counter.hpp"
 #include "fake_bridge.hpp"
+#include "support/allocation_counter.hpp"
 #include "swingspin/drivers/bridge.hpp"
 
 namespace swingspin::bridge_test {

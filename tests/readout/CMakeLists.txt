@@ -7,10 +7,10 @@ swingspin_gtest(readout_tests
   ahrs_test.cpp
   calibration_test.cpp
   anatomical_test.cpp
-  readout_io_test.cpp
-  ${PROJECT_SOURCE_DIR}/tests/control/allocation_counter.cpp)
+  readout_io_test.cpp)
 target_link_libraries(readout_tests PRIVATE
-  swingspin::core swingspin::sim swingspin::rigfile swingspin::readout_io)
+  swingspin::core swingspin::sim swingspin::rigfile swingspin::readout_io
+  swingspin_allocation_counter)
 target_compile_definitions(readout_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# "readout/..." and "control/allocation_counter.hpp" from the tests/ root.
+# "readout/..." and "support/allocation_counter.hpp" from the tests/ root.
 target_include_directories(readout_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)

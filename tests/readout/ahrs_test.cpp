@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "control/allocation_counter.hpp"
 #include "readout/readout_fixtures.hpp"
+#include "support/allocation_counter.hpp"
 #include "swingspin/core/ahrs.hpp"
 
 namespace swingspin::readout_test {

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <random>
 
-#include "control/allocation_counter.hpp"
 #include "readout/readout_fixtures.hpp"
+#include "support/allocation_counter.hpp"
 #include "swingspin/core/readout.hpp"
 
 namespace swingspin::readout_test {

@@ -4,14 +4,13 @@
 # streams and recorded HID reports, and the simulated BNO055 (sim/wire)
 # byte for byte, alone and with the real driver connected to it in memory.
 swingspin_gtest(sensor_driver_tests
-  ${PROJECT_SOURCE_DIR}/tests/control/allocation_counter.cpp
   sensor_reader_test.cpp
   bno055_protocol_test.cpp
   bno055_sensor_test.cpp
   hid_descriptor_test.cpp
   hid_sensor_test.cpp)
 target_include_directories(sensor_driver_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(sensor_driver_tests PRIVATE swingspin::drivers)
+target_link_libraries(sensor_driver_tests PRIVATE swingspin::drivers swingspin_allocation_counter)
 
 swingspin_gtest(bno055_device_tests
   bno055_device_test.cpp

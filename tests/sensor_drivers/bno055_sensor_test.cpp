@@ -16,9 +16,9 @@
 
 #include <unistd.h>
 
-#include "control/allocation_counter.hpp"
 #include "gated_clock.hpp"
 #include "scripted_chip.hpp"
+#include "support/allocation_counter.hpp"
 #include "support/memory_stream.hpp"
 #include "swingspin/drivers/bno055.hpp"
 

@@ -11,9 +11,9 @@
 #include <optional>
 #include <string>
 
-#include "control/allocation_counter.hpp"
 #include "gated_clock.hpp"
 #include "hid_test_descriptors.hpp"
+#include "support/allocation_counter.hpp"
 #include "swingspin/drivers/hid_sensor.hpp"
 
 namespace swingspin::sensor_test {

@@ -7,7 +7,6 @@ swingspin_gtest(servo_driver_tests
   dynamixel_protocol_test.cpp
   maestro_bus_test.cpp
   dynamixel_bus_test.cpp
-  allocation_test.cpp
-  ${PROJECT_SOURCE_DIR}/tests/control/allocation_counter.cpp)
+  allocation_test.cpp)
 target_include_directories(servo_driver_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(servo_driver_tests PRIVATE swingspin::drivers)
+target_link_libraries(servo_driver_tests PRIVATE swingspin::drivers swingspin_allocation_counter)

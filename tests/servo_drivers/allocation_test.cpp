@@ -1,5 +1,5 @@
 // The tick-path members of both buses allocate nothing: counted with the
-// global operator new replacements of tests/control/allocation_counter.cpp,
+// global operator new replacements of tests/support/allocation_counter.cpp,
 // over a stream that answers from fixed buffers once the bus is open (the
 // MemoryStream allocates for every write, so it serves only the setup).
 #include <gtest/gtest.h>
@@ -8,10 +8,10 @@
 #include <cstring>
 #include <memory>
 
-#include "control/allocation_counter.hpp"
 #include "fake_dynamixel.hpp"
 #include "fake_maestro.hpp"
 #include "servo_test_rigs.hpp"
+#include "support/allocation_counter.hpp"
 #include "support/memory_stream.hpp"
 #include "swingspin/drivers/dynamixel.hpp"
 #include "swingspin/drivers/maestro.hpp"

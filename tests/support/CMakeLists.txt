@@ -1,4 +1,4 @@
-# Test support shared by the driver tests.
+# Test support shared by the test suites.
 #
 # swingspin_pty_interposer: lets libserialport 0.1.1 open pseudo-terminals
 # (pty_interposer.hpp), so the libserialport backend of the serial transport
@@ -14,3 +14,13 @@ target_link_options(swingspin_pty_interposer INTERFACE
   LINKER:--export-dynamic-symbol=readlink
   LINKER:--export-dynamic-symbol=ioctl)
 swingspin_target_defaults(swingspin_pty_interposer)
+
+# swingspin_allocation_counter: replaces the global operator new / delete of
+# the test binary that links it with counting ones (allocation_counter.hpp),
+# so a test can assert that a real-time path allocates nothing. An object
+# library: its objects go into each test executable that links it, so the
+# replacements are part of that binary, linked ahead of libstdc++'s.
+# Test binaries only: never link it into a library or the swingspin binary.
+add_library(swingspin_allocation_counter OBJECT allocation_counter.cpp)
+target_include_directories(swingspin_allocation_counter PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+swingspin_target_defaults(swingspin_allocation_counter)

@@ -9,8 +9,8 @@
 #include <thread>
 #include <vector>
 
-#include "allocation_counter.hpp"
 #include "pty_peer.hpp"
+#include "support/allocation_counter.hpp"
 
 namespace swingspin::transport_test {
 

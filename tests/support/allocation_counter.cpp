@@ -2,7 +2,7 @@
 // binary only: every form of operator new / new[] (plain, nothrow, aligned,
 // aligned nothrow) counts one allocation and takes its memory from malloc or
 // aligned_alloc; every form of operator delete / delete[] frees it.
-#include "allocation_counter.hpp"
+#include "support/allocation_counter.hpp"
 
 #include <atomic>
 #include <cstdlib>
