@@ -542,7 +542,24 @@ void Bno055Sensor::start_reader() {
     return;
   }
   state_.store(DeviceState::inactive);
+  // Before the thread: from here ages count from now, and the sample from
+  // before a reconnect or a calibration pause is forgotten at once (read
+  // by other threads meanwhile, it would show as a stale sample).
+  feed_.start(clock_.now_s(), period_s_);
+  if (options_.polling == Bno055Polling::caller) {
+    return;
+  }
   reader_ = std::jthread([this](const std::stop_token& stop) { run(stop); });
+}
+
+bool Bno055Sensor::poll_once() noexcept {
+  if (options_.polling != Bno055Polling::caller ||
+      latched_.load(std::memory_order_relaxed) != DeviceFault::none || !stream_) {
+    return false;
+  }
+  const std::uint64_t before = counters_.samples.load(std::memory_order_relaxed);
+  poll();
+  return counters_.samples.load(std::memory_order_relaxed) != before;
 }
 
 void Bno055Sensor::stop_reader() noexcept {
@@ -566,7 +583,6 @@ void Bno055Sensor::latch(DeviceFault fault, std::string message) noexcept {
 
 void Bno055Sensor::run(const std::stop_token& stop) noexcept {
   double next_s = clock_.now_s();
-  feed_.start(next_s, period_s_);
   while (!stop.stop_requested() && latched_.load(std::memory_order_relaxed) == DeviceFault::none) {
     poll();
     next_s += period_s_;

@@ -164,12 +164,16 @@ double DynamixelBus::deadline_budget_s(std::size_t request_bytes,
 }
 
 Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
-                               std::span<const std::size_t> joints, std::size_t data_len) noexcept {
+                               std::span<const std::size_t> joints, std::size_t data_len,
+                               bool* wrote) noexcept {
   const double budget_s = deadline_budget_s(request.size(), joints, data_len);
   const std::uint64_t discarded_before = parser_.discarded_bytes();
   const Attempt result = link_.transact([&]() noexcept {
     if (const Attempt w = link_.write(request, budget_s); w != Attempt::ok) {
       return w;
+    }
+    if (wrote != nullptr) {
+      *wrote = true;
     }
     parser_.reset();
     const std::uint64_t rejected_before = parser_.rejected_packets();
@@ -212,9 +216,12 @@ Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
       if (timed_out || remaining_s <= 0.0) {
         return Attempt::timeout;
       }
+      // The least the parser needs (never wait for bytes that are not
+      // coming), with whatever else has already arrived: a reply that is
+      // in whole is one read, not two per status packet.
       const std::size_t need = std::min(parser_.min_bytes_needed(), rx_chunk_.size());
       std::size_t got = 0;
-      const Attempt r = link_.read(std::span(rx_chunk_.data(), need), remaining_s, &got);
+      const Attempt r = link_.read_some(rx_chunk_, need, remaining_s, &got);
       parser_.append(std::span(rx_chunk_.data(), got));
       if (r == Attempt::link_lost || r == Attempt::io_error) {
         return r;
@@ -569,10 +576,21 @@ void DynamixelBus::deactivate() noexcept {
   }
 }
 
-bool DynamixelBus::health_check() noexcept {
+bool DynamixelBus::health_check(std::size_t target_bytes) noexcept {
   ++link_.counters().health_checks;
-  const Attempt a =
-      exchange(std::span(sync_read_hardware_.data(), sync_read_hardware_size_), kAllJoints, 1);
+  std::span<const std::uint8_t> request(sync_read_hardware_.data(), sync_read_hardware_size_);
+  if (target_bytes > 0) {
+    std::copy_n(sync_read_hardware_.data(), sync_read_hardware_size_, tx_.data() + target_bytes);
+    request = std::span(tx_.data(), target_bytes + sync_read_hardware_size_);
+  }
+  bool wrote = false;
+  const Attempt a = exchange(request, kAllJoints, 1, &wrote);
+  if (target_bytes > 0) {
+    if (!wrote) {
+      return false;  // the targets never went out
+    }
+    ++link_.counters().target_writes;
+  }
   if (!check_replies(a, kAllJoints, "Sync Read of Hardware Error Status")) {
     return link_.state() == DeviceState::active;
   }
@@ -599,6 +617,14 @@ bool DynamixelBus::write_targets(const Units& units) noexcept {
     put_le32(counts[j], std::span(data).subspan(4 * j, 4));
   }
   const std::size_t n = dxl::encode_sync_write(xs::kGoalPosition, 4, ids_, data, tx_).value_or(0);
+  if (writes_since_check_ + 1 >= options_.health_check_every &&
+      n + sync_read_hardware_size_ <= tx_.size()) {
+    // The check is due: its Sync Read goes in the same write as the Sync
+    // Write (one transfer on a USB adapter, not two); the servos take the
+    // packets in order, and a retry repeats both (the goals are the same).
+    writes_since_check_ = 0;
+    return health_check(n);
+  }
   if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {
     return false;
   }

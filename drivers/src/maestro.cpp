@@ -187,11 +187,14 @@ Attempt MaestroBus::write_packet(std::span<const std::uint8_t> packet) noexcept 
 
 template <class Check>
 Attempt MaestroBus::request(std::span<const std::uint8_t> packet, std::size_t reply_bytes,
-                            Check&& check) noexcept {
+                            Check&& check, bool* wrote) noexcept {
   const double timeout_s = reply_deadline_s(packet.size(), reply_bytes);
   return link_.transact([&]() noexcept {
     if (const Attempt w = link_.write(packet, timeout_s); w != Attempt::ok) {
       return w;
+    }
+    if (wrote != nullptr) {
+      *wrote = true;
     }
     const std::span<std::uint8_t> reply(rx_.data(), reply_bytes);
     if (const Attempt r = link_.read(reply, timeout_s); r != Attempt::ok) {
@@ -210,15 +213,23 @@ Attempt MaestroBus::request(std::span<const std::uint8_t> packet, std::size_t re
   });
 }
 
-Attempt MaestroBus::get_errors(std::uint16_t* bits) noexcept {
-  return request(std::span(get_errors_.data(), get_errors_size_), maestro::kErrorsReplyBytes,
-                 [&](std::span<const std::uint8_t> reply) noexcept {
-                   const auto d = maestro::decode_errors(reply.first<maestro::kErrorsReplyBytes>());
-                   if (d) {
-                     *bits = *d;
-                   }
-                   return d.has_value();
-                 });
+Attempt MaestroBus::get_errors(std::uint16_t* bits, std::size_t prefix_bytes,
+                               bool* wrote) noexcept {
+  std::span<const std::uint8_t> packet(get_errors_.data(), get_errors_size_);
+  if (prefix_bytes > 0) {
+    std::copy_n(get_errors_.data(), get_errors_size_, tx_.data() + prefix_bytes);
+    packet = std::span(tx_.data(), prefix_bytes + get_errors_size_);
+  }
+  return request(
+      packet, maestro::kErrorsReplyBytes,
+      [&](std::span<const std::uint8_t> reply) noexcept {
+        const auto d = maestro::decode_errors(reply.first<maestro::kErrorsReplyBytes>());
+        if (d) {
+          *bits = *d;
+        }
+        return d.has_value();
+      },
+      wrote);
 }
 
 Attempt MaestroBus::get_position(std::size_t joint, std::uint16_t* quarter_us) noexcept {
@@ -416,10 +427,18 @@ void MaestroBus::deactivate() noexcept {
   }
 }
 
-bool MaestroBus::health_check() noexcept {
+bool MaestroBus::health_check(std::size_t target_bytes) noexcept {
   ++link_.counters().health_checks;
   std::uint16_t bits = 0;
-  if (get_errors(&bits) != Attempt::ok) {
+  bool wrote = false;
+  const Attempt a = get_errors(&bits, target_bytes, &wrote);
+  if (target_bytes > 0) {
+    if (!wrote) {
+      return false;  // the targets never went out
+    }
+    ++link_.counters().target_writes;
+  }
+  if (a != Attempt::ok) {
     return link_.state() == DeviceState::active;
   }
   return handle_device_errors(bits);
@@ -435,6 +454,13 @@ bool MaestroBus::write_targets(const Units& units) noexcept {
     return false;
   }
   const std::size_t n = encode_targets(targets, tx_);
+  if (writes_since_check_ + 1 >= options_.health_check_every &&
+      n + get_errors_size_ <= tx_.size()) {
+    // The check is due: Get Errors goes in the same write as the targets
+    // (one transfer on a USB adapter, not two).
+    writes_since_check_ = 0;
+    return health_check(n);
+  }
   if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {
     return false;
   }

@@ -13,6 +13,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -95,15 +96,26 @@ class PosixTty final : public SerialPort {
   ~PosixTty() override { ::close(fd_); }
 
   IoResult read(std::span<std::uint8_t> buf, double timeout_s) noexcept override {
+    return read_some(buf, buf.size(), timeout_s);
+  }
+
+  IoResult read_some(std::span<std::uint8_t> buf, std::size_t at_least,
+                     double timeout_s) noexcept override {
     if (lost_) {
       return {IoStatus::link_lost, 0, EIO};
     }
+    const std::size_t need = std::min(at_least, buf.size());
     const double deadline_s = monotonic_now_s() + clamp_timeout(timeout_s);
     std::size_t got = 0;
     while (got < buf.size()) {
+      // Each read(2) takes all that has arrived, up to the buffer's end; a
+      // short one means nothing more was there.
       const ssize_t n = ::read(fd_, buf.data() + got, buf.size() - got);
       if (n > 0) {
         got += static_cast<std::size_t>(n);
+        if (got >= need) {
+          break;
+        }
         continue;
       }
       if (n == 0) {
@@ -115,6 +127,9 @@ class PosixTty final : public SerialPort {
       }
       if (e != EAGAIN) {
         return failure(got, e);
+      }
+      if (got >= need) {
+        break;  // at_least 0: nothing had arrived
       }
       const IoStatus waited = wait(POLLIN, deadline_s);
       if (waited != IoStatus::ok) {

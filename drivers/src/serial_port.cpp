@@ -26,6 +26,7 @@
 #include <sys/sysmacros.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <climits>
 #include <cmath>
@@ -105,6 +106,43 @@ class LibSerialPort final : public SerialPort {
     return finish(got + static_cast<std::size_t>(rest), buf.size());
   }
 
+  IoResult read_some(std::span<std::uint8_t> buf, std::size_t at_least,
+                     double timeout_s) noexcept override {
+    const std::size_t need = std::min(at_least, buf.size());
+    if (need == buf.size()) {
+      return read(buf, timeout_s);
+    }
+    if (lost_) {
+      return {IoStatus::link_lost, 0, EIO};
+    }
+    const double t = clamp_timeout(timeout_s);
+    const double deadline_s = t > 0.0 ? serial_detail::monotonic_now_s() + t : 0.0;
+    const sp_return first = sp_nonblocking_read(port_, buf.data(), buf.size());
+    if (first < 0) {
+      return failure(0, sp_last_error_code());
+    }
+    auto got = static_cast<std::size_t>(first);
+    while (got < need) {
+      if (t <= 0.0 || !still_linked()) {
+        return finish(got, need);
+      }
+      const unsigned ms = ms_until(deadline_s);
+      if (ms == 0) {
+        return finish(got, need);
+      }
+      // Returns once anything has come, with all that has (up to the end).
+      const sp_return more = sp_blocking_read_next(port_, buf.data() + got, buf.size() - got, ms);
+      if (more < 0) {
+        return failure(got, sp_last_error_code());
+      }
+      if (more == 0) {
+        return finish(got, need);  // the deadline, or a hang-up (finish tells)
+      }
+      got += static_cast<std::size_t>(more);
+    }
+    return {IoStatus::ok, got, 0};
+  }
+
   IoResult write(std::span<const std::uint8_t> bytes, double timeout_s) noexcept override {
     if (lost_) {
       return {IoStatus::link_lost, 0, EIO};
@@ -181,7 +219,7 @@ class LibSerialPort final : public SerialPort {
   }
 
   IoResult finish(std::size_t n, std::size_t wanted) noexcept {
-    if (n == wanted) {
+    if (n >= wanted) {
       return {IoStatus::ok, n, 0};
     }
     // Short: the timeout passed, or the tty was hung up (reads return 0 and

@@ -168,6 +168,18 @@ Attempt ServoLink::read(std::span<std::uint8_t> buf, double timeout_s, std::size
   return from_io(r.status);
 }
 
+Attempt ServoLink::read_some(std::span<std::uint8_t> buf, std::size_t at_least, double timeout_s,
+                             std::size_t* got) noexcept {
+  if (!stream_) {
+    return Attempt::link_lost;
+  }
+  const IoResult r = stream_->read_some(buf, at_least, timeout_s);
+  if (got != nullptr) {
+    *got = r.bytes;
+  }
+  return from_io(r.status);
+}
+
 void ServoLink::note_failure(DeviceFault fault) noexcept {
   ++consecutive_failures_;
   if (consecutive_failures_ >= options_.failure_threshold &&

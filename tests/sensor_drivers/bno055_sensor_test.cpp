@@ -314,6 +314,42 @@ TEST(Bno055Sensor, PollsAtTheConfiguredRate) {
   EXPECT_LE(polls, 51U);
 }
 
+TEST(Bno055Sensor, CallerPollingSendsOnlyWhenPolledAndPublishesEachReply) {
+  Harness h;
+  h.chip.poll = poll_block({14189, 0, 0, 8192});
+  Bno055Options o;
+  o.polling = drivers::Bno055Polling::caller;
+  auto r = h.try_open(o);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  h.sensor = std::move(r).value();
+  EXPECT_EQ(h.sensor->state(), DeviceState::inactive);
+  const std::size_t setup_requests = h.chip.log.size();
+  // No thread: time passing sends nothing, and no sample appears.
+  h.clock.advance_to(h.clock.now_s() + 0.2);
+  EXPECT_EQ(h.chip.log.size(), setup_requests);
+  EXPECT_FALSE(h.sensor->read().has_value());
+  EXPECT_EQ(h.sensor->fault(), DeviceFault::timeout) << "no sample for three periods: stale";
+  for (int i = 1; i <= 5; ++i) {
+    h.clock.advance_to(h.clock.now_s() + kPeriod);
+    ASSERT_TRUE(h.sensor->poll_once()) << "poll " << i;
+    EXPECT_EQ(h.chip.log.size(), setup_requests + static_cast<std::size_t>(i)) << "one request";
+    const std::optional<OrientationSample> s = h.sensor->read();
+    ASSERT_TRUE(s.has_value());
+    EXPECT_DOUBLE_EQ(s->t_s, h.clock.now_s()) << "stamped when the reply came";
+    EXPECT_NEAR(s->q_world_imu.z(), std::sin(M_PI / 6.0), 1e-4);
+  }
+  EXPECT_EQ(h.sensor->counters().samples, 5U);
+  EXPECT_FALSE(h.sensor->stale());
+}
+
+TEST(Bno055Sensor, PollOnceDoesNothingBesideTheReaderThread) {
+  Harness h;
+  h.open();
+  const std::uint64_t transactions = h.sensor->counters().transactions;
+  EXPECT_FALSE(h.sensor->poll_once());
+  EXPECT_EQ(h.sensor->counters().transactions, transactions) << "the reader alone polls";
+}
+
 TEST(Bno055Sensor, AZeroQuaternionIsABadSampleAndNeverPublished) {
   Harness h;
   h.chip.poll = poll_block({0, 0, 0, 0});

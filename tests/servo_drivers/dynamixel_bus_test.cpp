@@ -301,6 +301,39 @@ TEST_F(DynamixelBusTest, TheHealthCheckFindsAHardwareErrorBetweenWrites) {
   EXPECT_EQ(bus->counters().health_checks, 1U);
 }
 
+TEST_F(DynamixelBusTest, ADueHealthCheckGoesInTheSameWriteAsTheTargets) {
+  DynamixelOptions o;
+  o.health_check_every = 1;
+  open_ok(o);
+  activate_ok();  // the activation itself is not folded: torque on, checked
+  const ServoBus::Units target = {2100.0, 1000.0, 3000.0};
+  for (int i = 0; i < 3; ++i) {
+    const std::size_t n = writes();
+    ASSERT_TRUE(bus->write_targets(target)) << bus->last_error();
+    ASSERT_EQ(writes(), n + 1) << "one write: the Sync Write, then the Sync Read";
+    const Bytes& w = stream->writes.back();
+    // FF FF FD 00 | FE | LEN_L LEN_H | instruction ...
+    ASSERT_GT(w.size(), 8U);
+    EXPECT_EQ(w[4], 0xFE);
+    EXPECT_EQ(w[7], 0x83) << "Sync Write first";
+    const std::size_t second = 7U + (w[5] | (w[6] << 8U));
+    ASSERT_LT(second + 8U, w.size());
+    EXPECT_EQ(Bytes(w.begin() + static_cast<std::ptrdiff_t>(second),
+                    w.begin() + static_cast<std::ptrdiff_t>(second) + 4),
+              (Bytes{0xFF, 0xFF, 0xFD, 0x00}));
+    EXPECT_EQ(w[second + 7], 0x82) << "then the Sync Read";
+    EXPECT_EQ(w[second + 8], 70) << "of Hardware Error Status (70)";
+  }
+  EXPECT_EQ(bus->state(), DeviceState::active);
+  EXPECT_EQ(bus->counters().target_writes, 3U);
+  EXPECT_EQ(bus->counters().health_checks, 3U);
+  EXPECT_EQ(servo(1).table[116], 0x34) << "Goal Position 2100 = 0x0834 applied";
+  EXPECT_EQ(servo(1).table[117], 0x08);
+  servo(2).table[70] = 0x04;  // overheating: found by the folded check
+  EXPECT_FALSE(bus->write_targets(kPresent));
+  EXPECT_EQ(bus->fault(), DeviceFault::device_error);
+}
+
 TEST_F(DynamixelBusTest, AnErrorNumberIsARefusedInstruction) {
   open_ok();
   servo(1).forced_error = 4;  // data range error

@@ -178,9 +178,32 @@ class FakeDynamixelBus {
     }
   }
 
+  /// The instruction packets of one write, in order (the driver may send
+  /// two in one write: a Sync Write and the Sync Read that checks it); the
+  /// replies in the same order, as the servos on a bus give them.
   Bytes receive(const Bytes& w) {
     Bytes out;
-    // Parse one instruction packet (the driver writes one per write).
+    std::size_t at = 0;
+    while (at + 10 <= w.size() && w[at] == 0xFF && w[at + 1] == 0xFF && w[at + 2] == 0xFD &&
+           w[at + 3] == 0x00) {
+      const std::size_t end = at + 7 + u16(w, at + 5);
+      if (end > w.size()) {
+        break;
+      }
+      const Bytes reply = receive_one(Bytes(w.begin() + static_cast<std::ptrdiff_t>(at),
+                                            w.begin() + static_cast<std::ptrdiff_t>(end)));
+      out.insert(out.end(), reply.begin(), reply.end());
+      at = end;
+    }
+    if (at == 0) {
+      return receive_one(w);  // not a packet: as it is (refused below)
+    }
+    return out;
+  }
+
+  Bytes receive_one(const Bytes& w) {
+    Bytes out;
+    // Parse one instruction packet.
     if (w.size() < 10 || w[0] != 0xFF || w[1] != 0xFF || w[2] != 0xFD || w[3] != 0x00) {
       return out;
     }

@@ -280,6 +280,27 @@ TEST_F(MaestroBusTest, GetErrorsFollowsEveryNthWrite) {
   EXPECT_EQ(bus->counters().health_checks, 2U);
 }
 
+TEST_F(MaestroBusTest, ADueGetErrorsGoesInTheSameWriteAsTheTargets) {
+  MaestroOptions o;
+  o.health_check_every = 1;
+  open_ok(o);
+  activate_ok();
+  for (int i = 0; i < 3; ++i) {
+    const std::size_t n = writes();
+    ASSERT_TRUE(bus->write_targets({1500.0, 1500.0, 1500.0})) << bus->last_error();
+    const std::vector<Bytes> w = writes_from(n);
+    ASSERT_EQ(w.size(), 1U) << "one write: the targets, then Get Errors";
+    ASSERT_EQ(w[0].size(), 13U);
+    EXPECT_EQ(w[0][0], 0x84);
+    EXPECT_EQ(w[0][4], 0x84);
+    EXPECT_EQ(w[0][8], 0x84);
+    EXPECT_EQ(w[0][12], 0xA1);
+  }
+  EXPECT_EQ(bus->state(), DeviceState::active);
+  EXPECT_EQ(bus->counters().target_writes, 3U);
+  EXPECT_EQ(bus->counters().health_checks, 3U);
+}
+
 TEST_F(MaestroBusTest, ScriptErrorLatchesDeviceFaultNamedAndTurnsPulsesOff) {
   MaestroOptions o;
   o.health_check_every = 1;

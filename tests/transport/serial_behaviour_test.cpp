@@ -146,6 +146,81 @@ TEST_P(SerialOverPty, ReadCompletesAsSoonAsTheLastPieceArrives) {
   EXPECT_LT(elapsed, 0.5);
 }
 
+TEST_P(SerialOverPty, ReadSomeTakesEverythingAlreadyThereBeyondTheLeast) {
+  ASSERT_TRUE(master_write(pty_, Bytes{1, 2, 3, 4, 5, 6, 7, 8, 9, 10}));
+  ASSERT_TRUE(wait_for_input(*port_, 10));
+  Bytes got(64);
+  const auto r = port_->read_some(got, 3, 1.0);
+  ASSERT_EQ(r.status, IoStatus::ok);
+  EXPECT_EQ(r.bytes, 10U) << "all that had arrived, not only the 3 asked for";
+  EXPECT_EQ(Bytes(got.begin(), got.begin() + 10), (Bytes{1, 2, 3, 4, 5, 6, 7, 8, 9, 10}));
+  EXPECT_EQ(port_->input_waiting(), 0);
+}
+
+TEST_P(SerialOverPty, ReadSomeNeverTakesMoreThanTheBuffer) {
+  ASSERT_TRUE(master_write(pty_, Bytes{1, 2, 3, 4, 5, 6}));
+  ASSERT_TRUE(wait_for_input(*port_, 6));
+  Bytes got(4);
+  const auto r = port_->read_some(got, 2, 1.0);
+  ASSERT_EQ(r.status, IoStatus::ok);
+  EXPECT_EQ(r.bytes, 4U);
+  EXPECT_EQ(got, (Bytes{1, 2, 3, 4}));
+  EXPECT_EQ(port_->input_waiting(), 2) << "the rest stays for the next read";
+}
+
+TEST_P(SerialOverPty, ReadSomeWaitsForTheLeastAndReturnsOnceItIsIn) {
+  // 2 bytes at 10 ms, 3 more at 20 ms, and 4 at 200 ms; at least 5 of 64:
+  // done at about 20 ms with 5, never waiting for the last piece.
+  const double t0 = now_s();
+  std::thread device([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    master_write(pty_, Bytes{1, 2});
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    master_write(pty_, Bytes{3, 4, 5});
+    std::this_thread::sleep_for(std::chrono::milliseconds(180));
+    master_write(pty_, Bytes{6, 7, 8, 9});
+  });
+  Bytes got(64);
+  const auto r = port_->read_some(got, 5, 2.0);
+  const double elapsed = now_s() - t0;
+  device.join();
+  ASSERT_EQ(r.status, IoStatus::ok);
+  EXPECT_EQ(r.bytes, 5U);
+  EXPECT_EQ(Bytes(got.begin(), got.begin() + 5), (Bytes{1, 2, 3, 4, 5}));
+  EXPECT_GE(elapsed, 0.020 - 1e-3);
+  EXPECT_LT(elapsed, 0.150) << "returned without the last piece";
+}
+
+TEST_P(SerialOverPty, ReadSomeTimesOutWithWhatCameWhenTheLeastDidNot) {
+  ASSERT_TRUE(master_write(pty_, Bytes{7, 8}));
+  Bytes got(16);
+  const double t0 = now_s();
+  const auto r = port_->read_some(got, 4, 0.030);
+  const double elapsed = now_s() - t0;
+  EXPECT_EQ(r.status, IoStatus::timeout);
+  EXPECT_EQ(r.bytes, 2U);
+  EXPECT_EQ(Bytes(got.begin(), got.begin() + 2), (Bytes{7, 8}));
+  EXPECT_GE(elapsed, 0.030 - 1e-4);
+  EXPECT_LT(elapsed, 0.030 + 0.040);
+}
+
+TEST_P(SerialOverPty, ReadSomeOfNothingAtLeastDoesNotWait) {
+  Bytes got(8);
+  const double t0 = now_s();
+  const auto r = port_->read_some(got, 0, 1.0);
+  EXPECT_EQ(r.status, IoStatus::ok);
+  EXPECT_EQ(r.bytes, 0U);
+  EXPECT_LT(now_s() - t0, 0.005);
+}
+
+TEST_P(SerialOverPty, ReadSomeReportsTheOtherSideClosing) {
+  pty_.close();
+  Bytes got(8);
+  const auto r = port_->read_some(got, 2, 0.050);
+  EXPECT_EQ(r.status, IoStatus::link_lost);
+  EXPECT_TRUE(port_->link_lost());
+}
+
 TEST_P(SerialOverPty, WriteThenDrainLeavesNothingUnsent) {
   Bytes sent(1000);
   for (std::size_t i = 0; i < sent.size(); ++i) {
@@ -299,6 +374,13 @@ TEST_P(SerialOverPty, ReadWriteDrainAndFlushAllocateNothing) {
     ASSERT_EQ(waiting, 0);
     ASSERT_EQ(t.status, IoStatus::timeout);
     ASSERT_EQ(got, reply);
+    ASSERT_TRUE(master_write(pty_, reply));
+    const std::size_t before_some = control_test::allocation_count();
+    const auto some = port_->read_some(got, 2, 1.0);
+    allocations += control_test::allocation_count() - before_some;
+    ASSERT_EQ(some.status, IoStatus::ok);
+    ASSERT_TRUE(wait_for_input(*port_, static_cast<int>(reply.size() - some.bytes)));
+    port_->flush_input();
   }
   EXPECT_EQ(allocations, 0U);
 }

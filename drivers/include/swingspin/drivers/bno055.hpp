@@ -314,6 +314,12 @@ Status save_calibration_file(const std::filesystem::path& path, const Calibratio
 /// immune to magnetic disturbance).
 enum class Bno055FusionMode : std::uint8_t { ndof, imu };
 
+/// Who reads QUA..SYS_ERR from the chip once the sensor is set up.
+enum class Bno055Polling : std::uint8_t {
+  reader_thread,  ///< a thread of the sensor's own, at sample_rate_hz
+  caller,         ///< no thread: the caller calls poll_once()
+};
+
 struct Bno055Options {
   Bno055FusionMode mode = Bno055FusionMode::ndof;
   /// Written to AXIS_MAP_CONFIG/SIGN at setup; the sensor's frame ("imu"
@@ -331,6 +337,10 @@ struct Bno055Options {
   int retries = 5;
   /// Poll rate of QUA + CALIB_STAT, (0, 200] Hz; the fusion's own rate is 100 Hz.
   double sample_rate_hz = 100.0;
+  /// Who polls: the sensor's own reader thread (at sample_rate_hz), or the
+  /// caller, through poll_once() from its own loop (a logger on its own
+  /// clock, a benchmark of one transaction).
+  Bno055Polling polling = Bno055Polling::reader_thread;
   /// Staleness (sensor_reader.hpp): N periods, [1, 1000], and the frozen-output rule.
   int stale_after_periods = 3;
   bool detect_frozen = true;
@@ -364,13 +374,12 @@ struct Bno055Counters {
 /// Every request is repeated on a transient failure (Bno055Options::retries).
 ///
 /// Streaming: a reader thread (started by the factory, stopped by the
-/// destructor) reads QUA..SYS_ERR (0x20..0x3A, 27 bytes, one request) at
-/// sample_rate_hz and publishes each good sample (t_s: the clock's time when
-/// the reply arrived) to an OrientationFeed. A zero/garbage quaternion is
-/// counted and skipped; SYS_STATUS system_error, or a chip that has left
-/// fusion for three polls in a row (it reset), latch device_error; a lost
-/// link latches link_lost and ends the reader. Failed polls are counted and
-/// show as staleness.
+/// destructor; or none with Bno055Polling::caller, see poll_once()) reads QUA..SYS_ERR (0x20..0x3A,
+/// 27 bytes, one request) at sample_rate_hz and publishes each good sample (t_s: the clock's time
+/// when the reply arrived) to an OrientationFeed. A zero/garbage quaternion is counted and skipped;
+/// SYS_STATUS system_error, or a chip that has left fusion for three polls in a row (it reset),
+/// latch device_error; a lost link latches link_lost and ends the reader. Failed polls are counted
+/// and show as staleness.
 ///
 /// Faults: fault() is the latched fault (link_lost, device_error), else
 /// timeout while stale() (sensor_reader.hpp: no new sample, or a frozen
@@ -401,6 +410,16 @@ class Bno055Sensor final : public OrientationSensor {
   Bno055Sensor& operator=(Bno055Sensor&&) = delete;
 
   [[nodiscard]] std::optional<OrientationSample> read() noexcept override;
+  /// With Bno055Polling::caller: one poll now, on the caller's thread (one
+  /// request of QUA..SYS_ERR with its retries, exactly as the reader thread
+  /// polls). True when it published a new good sample; false when it did
+  /// not (a failed or skipped reply, counted as the reader counts it), when
+  /// a fault is latched, or when the sensor has a reader thread (nothing
+  /// is sent). Staleness still counts in sample_rate_hz periods, so call it
+  /// at about that rate. Real-time safe like the reader's poll (blocks at
+  /// most for the reply timeouts; allocates only to latch a fault's
+  /// message). Not concurrently with reconnect() or the calibration calls.
+  bool poll_once() noexcept;
   [[nodiscard]] DeviceFault fault() const noexcept override;
   [[nodiscard]] bool stale() const noexcept;
   /// Seconds since the newest sample arrived (since streaming began, before
@@ -475,7 +494,7 @@ class Bno055Sensor final : public OrientationSensor {
     std::atomic<std::uint64_t> samples{0};
     std::atomic<std::uint64_t> bad_samples{0};
   } counters_;
-  int not_running_polls_ = 0;          ///< reader thread only
+  int not_running_polls_ = 0;          ///< the polling thread only
   std::atomic<bool> stopping_{false};  ///< a stop waits for the reader: no more retries
   mutable std::mutex message_mutex_;   ///< guards fault_message_ (never taken by read())
   std::string fault_message_;

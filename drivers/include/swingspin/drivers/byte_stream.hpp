@@ -45,6 +45,29 @@ class ByteStream {
   /// Reads exactly buf.size() bytes, or fewer when `timeout_s` (wall time
   /// from the call) passes first (status timeout) or the link is lost.
   virtual IoResult read(std::span<std::uint8_t> buf, double timeout_s) noexcept = 0;
+  /// Reads at least min(at_least, buf.size()) bytes, and with them
+  /// whatever else has already arrived, up to buf.size(): for a reader that
+  /// knows only the least a reply still needs (a packet parser), so that a
+  /// reply already in whole costs one read instead of one per field.
+  /// Status ok once at least that many came (`bytes` says how many);
+  /// timeout or link_lost as read(). This default reads the least, then
+  /// what input_waiting() reports; the serial ports do it in one call.
+  virtual IoResult read_some(std::span<std::uint8_t> buf, std::size_t at_least,
+                             double timeout_s) noexcept {
+    const std::size_t need = at_least < buf.size() ? at_least : buf.size();
+    IoResult r = read(buf.first(need), timeout_s);
+    if (!r.ok() || need == buf.size()) {
+      return r;
+    }
+    const int waiting = input_waiting();
+    if (waiting > 0) {
+      const std::size_t rest = buf.size() - need;
+      const auto more_wanted = static_cast<std::size_t>(waiting);
+      const IoResult more = read(buf.subspan(need, more_wanted < rest ? more_wanted : rest), 0.0);
+      r.bytes += more.bytes;
+    }
+    return r;
+  }
   /// Writes every byte, or fewer when `timeout_s` passes or the link is
   /// lost.
   virtual IoResult write(std::span<const std::uint8_t> bytes, double timeout_s) noexcept = 0;

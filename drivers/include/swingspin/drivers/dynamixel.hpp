@@ -179,9 +179,10 @@ class DynamixelBus final : public ServoBus {
   Status probe_error(ErrorCode code, const std::string& message);
   /// Sends `request` and collects one status from each of `joints` (by
   /// their ids, in order) into replies_, each with `data_len` parameters.
-  /// rejected when a servo answered with an error number.
+  /// rejected when a servo answered with an error number. `*wrote` (when
+  /// given) is set once the request went out whole.
   Attempt exchange(std::span<const std::uint8_t> request, std::span<const std::size_t> joints,
-                   std::size_t data_len) noexcept;
+                   std::size_t data_len, bool* wrote = nullptr) noexcept;
   Attempt read_register(std::size_t joint, std::uint16_t address, std::uint16_t length) noexcept;
   Attempt write_packet(std::span<const std::uint8_t> packet) noexcept;
   [[nodiscard]] double deadline_budget_s(std::size_t request_bytes,
@@ -192,7 +193,11 @@ class DynamixelBus final : public ServoBus {
   /// numbers; false when it latched a fault.
   bool check_replies(Attempt a, std::span<const std::size_t> joints, const char* what) noexcept;
   void fault_hardware_error(std::size_t joint) noexcept;
-  bool health_check() noexcept;
+  /// Sync Read of Hardware Error Status; false when the bus left Active.
+  /// With `target_bytes`, tx_ holds a Sync Write of the targets that goes
+  /// out in the same write, just before the Sync Read (one transfer); it
+  /// counts in target_writes once written, and false when it was not.
+  bool health_check(std::size_t target_bytes = 0) noexcept;
   Status after_probe_state() const;
 
   ServoLink link_;

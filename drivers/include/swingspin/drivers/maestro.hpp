@@ -179,13 +179,20 @@ class MaestroBus final : public ServoBus {
   Attempt write_packet(std::span<const std::uint8_t> packet) noexcept;
   /// One request with a fixed-length reply into rx_, which `check`
   /// (bool(span)) decodes; a reply it refuses is a bad reply, retried.
+  /// `*wrote` (when given) is set once the packet went out whole.
   template <class Check>
-  Attempt request(std::span<const std::uint8_t> packet, std::size_t reply_bytes,
-                  Check&& check) noexcept;
-  Attempt get_errors(std::uint16_t* bits) noexcept;
+  Attempt request(std::span<const std::uint8_t> packet, std::size_t reply_bytes, Check&& check,
+                  bool* wrote = nullptr) noexcept;
+  /// Get Errors after the first `prefix_bytes` of tx_ (targets sent in the
+  /// same write), or alone when there are none.
+  Attempt get_errors(std::uint16_t* bits, std::size_t prefix_bytes = 0,
+                     bool* wrote = nullptr) noexcept;
   Attempt get_position(std::size_t joint, std::uint16_t* quarter_us) noexcept;
-  /// Get Errors while Active; false when the bus left Active.
-  bool health_check() noexcept;
+  /// Get Errors while Active; false when the bus left Active. With
+  /// `target_bytes`, tx_ holds targets that go out in the same write, just
+  /// before Get Errors (one transfer: its reply confirms the Maestro took
+  /// them); they count in target_writes once written.
+  bool health_check(std::size_t target_bytes = 0) noexcept;
   /// Acts on error bits seen while Inactive/Active; false when they
   /// latched a fault.
   bool handle_device_errors(std::uint16_t bits) noexcept;

@@ -137,6 +137,10 @@ class ServoLink {
   Attempt write(std::span<const std::uint8_t> bytes, double timeout_s) noexcept;
   /// Reads exactly buf.size() bytes; `*got` (when given) is how many came.
   Attempt read(std::span<std::uint8_t> buf, double timeout_s, std::size_t* got = nullptr) noexcept;
+  /// Reads at least `at_least` bytes and whatever else has come, up to
+  /// buf.size() (ByteStream::read_some); `*got` is how many.
+  Attempt read_some(std::span<std::uint8_t> buf, std::size_t at_least, double timeout_s,
+                    std::size_t* got) noexcept;
 
   /// One transaction: calls `attempt()` (returning Attempt) up to 1 +
   /// retries times, preparing the stream before each, and does the
