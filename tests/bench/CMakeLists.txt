@@ -16,3 +16,16 @@ target_link_libraries(swingspin_bench PRIVATE
 # rig_bench.cpp reads rigs/*.toml and sequences/codman.seq from the source tree.
 target_compile_definitions(swingspin_bench PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 swingspin_target_defaults(swingspin_bench)
+
+# swingspin_wire_bench: the drivers' round trips over a pty beside the bare
+# pty round trip of the same bytes (wire_bench.cpp). Its own binary because
+# it links the test-only pty interposer (libserialport on ptys); like
+# swingspin_bench, never installed and not a CTest test. Run it through
+# tools/bench --program swingspin_wire_bench.
+add_executable(swingspin_wire_bench wire_bench.cpp)
+target_link_libraries(swingspin_wire_bench PRIVATE
+  swingspin::drivers swingspin::sim swingspin::rigfile swingspin_pty_interposer
+  benchmark::benchmark_main)
+target_include_directories(swingspin_wire_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(swingspin_wire_bench PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+swingspin_target_defaults(swingspin_wire_bench)
