@@ -108,8 +108,9 @@ int main(int argc, char** argv) {
   swingspin::app::DemoOptions demo_options;
   CLI::App* demo = app.add_subcommand(
       "demo",
-      "The main job: the shoulder model runs through Codman's paradox on the simulated rig "
-      "(three swings that add up to a 90 deg spin), then reaches the same end pose directly by "
+      "The main job: the shoulder model runs through Codman's paradox (on the simulated rig, "
+      "or on the model's servos with --port or --hardware): three swings that add up to a 90 deg "
+      "spin, then it reaches the same end pose directly by "
       "the swing-then-spin derivation of the essay.");
   demo->add_option("--rig", demo_options.rig_path,
                    "Rig file (TOML) of the model; default: rigs/gimbal_yxy.toml");
@@ -127,7 +128,8 @@ int main(int argc, char** argv) {
   swingspin::app::DriveOptions drive_options;
   CLI::App* drive = app.add_subcommand(
       "drive",
-      "Move the rig (simulated today) to a target, or run a sequence file, with a progress "
+      "Move the rig (simulated, or the model's servos with --port or --hardware) to a target, "
+      "or run a sequence file, with a progress "
       "display and a summary. The rig starts with the arm hanging (the zero pose).");
   drive->add_option("--rig", drive_options.rig_path, "Rig file (TOML); default: the gimbal");
   drive

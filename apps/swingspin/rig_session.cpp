@@ -96,15 +96,23 @@ Result<std::unique_ptr<RigSession>> RigSession::open_hardware(
   return s;
 }
 
+void RigSession::set_power(bool on) noexcept {
+  if (hw_.power) {
+    hw_.power->set(on);
+    power_cut_ = !on;
+  }
+}
+
+bool RigSession::may_power() noexcept {
+  return !stop_requested() && (hw_.estop == nullptr || !hw_.estop->asserted()) &&
+         controller_->state() != ControllerState::stopped;
+}
+
 Status RigSession::start_controller(const JointAngles& start_rad) {
   // Servo power first: powered servos are what the bus activates.
-  if (hw_.power) {
-    hw_.power->set(true);
-  }
+  set_power(true);
   if (auto st = controller_->start(start_rad); !st) {
-    if (hw_.power) {
-      hw_.power->set(false);
-    }
+    set_power(false);
     return Error{st.error().code, description_ + ": " + st.error().message};
   }
   return {};
@@ -119,21 +127,48 @@ Status RigSession::reconnect_devices() {
       (hw_.bus->state() != DeviceState::reconnecting && hw_.bus->state() != DeviceState::fault)) {
     return {};
   }
-  if (hw_.power) {
-    hw_.power->set(true);  // a Dynamixel answers only when powered
-  }
   if (!hw_.reconnect) {
     return Error{ErrorCode::io, description_ + ": the link is lost and cannot be re-opened"};
+  }
+  if (may_power()) {
+    set_power(true);  // a Dynamixel answers only when powered
   }
   return hw_.reconnect();
 }
 
 Status RigSession::recover() {
-  if (auto st = reconnect_devices(); !st) {
-    return st.error();
+  // Nothing is acknowledged, powered or re-opened while a stop is asked for.
+  if (stop_requested()) {
+    return Error{ErrorCode::out_of_range,
+                 "a stop signal (Ctrl-C or SIGTERM) came: the session cannot resume"};
   }
+  const Error pressed{ErrorCode::out_of_range, "the e-stop is still pressed: release it first"};
+  if (hw_.estop && hw_.estop->asserted()) {
+    return pressed;
+  }
+  if (!sim_ && (power_cut_ || hw_.bus->state() != DeviceState::active)) {
+    // The servos were unpowered since the stop or the fault (run_ticks),
+    // or the bus is down: the bus goes down (the controller acknowledges
+    // into Inactive), the power comes on once the latch is cleared, and
+    // the bus is activated again holding where the servos stand, measured
+    // with the power on (a Dynamixel comes back from a power cut with its
+    // torque off). Nothing is commanded before.
+    if (hw_.bus->state() == DeviceState::active) {
+      hw_.bus->deactivate();
+    }
+    if (!controller_->acknowledge_stop()) {
+      return pressed;
+    }
+    set_power(true);
+    if (auto st = reconnect_devices(); !st) {
+      set_power(false);
+      return st.error();
+    }
+    return start_controller(measured_angles_rad());
+  }
+  // Powered and active all along (or in process): clear the latch.
   if (!controller_->acknowledge_stop()) {
-    return Error{ErrorCode::out_of_range, "the e-stop is still pressed: release it first"};
+    return pressed;
   }
   if (controller_->state() == ControllerState::inactive) {
     return start_controller(measured_angles_rad());
@@ -174,10 +209,12 @@ void RigSession::run_ticks(std::size_t n) {
       controller_->request_stop();
     }
     const TickReport r = controller_->tick();
-    // Servo power off the moment the controller stops or faults.
+    // Servo power off the moment the controller stops or faults (on again
+    // only by recover()).
     if (power != nullptr &&
         (r.state == ControllerState::stopped || r.state == ControllerState::fault)) {
       power->set(false);
+      power_cut_ = true;
     }
     return --left > 0;
   });
@@ -241,6 +278,10 @@ Result<MoveResult> RigSession::execute(const Plan& planned, const Rotation& targ
     return Error{ErrorCode::out_of_range,
                  "the e-stop is latched: acknowledge it before moving (nothing moved)"};
   }
+  if (controller_->state() == ControllerState::inactive) {
+    return Error{ErrorCode::out_of_range,
+                 "the servos are not active: recover after the stop or fault (nothing moved)"};
+  }
   if (!controller_->load_plan(plan)) {
     return Error{ErrorCode::out_of_range, std::string("the controller refused the plan (") +
                                               std::string(to_string(controller_->fault())) + ")"};
@@ -254,18 +295,42 @@ Result<MoveResult> RigSession::execute(const Plan& planned, const Rotation& targ
   // Progress progress_hz times a second of rig time, between bursts of ticks.
   const double progress_period_s = 1.0 / std::clamp(options_.progress_hz, 1.0, 1000.0);
   const auto burst = static_cast<std::size_t>(std::max(1.0, std::round(progress_period_s / dt)));
-  JointAngles last = measured_angles_rad();
-  auto track_speed = [&](double span_s) {
-    const JointAngles now = measured_angles_rad();
-    for (std::size_t i = 0; i < 3; ++i) {
-      r.peak_speed_rad_s[i] = std::max(r.peak_speed_rad_s[i], std::abs(now[i] - last[i]) / span_s);
+  // Joint speeds from positions measured at least kSpeedSpan_s apart, over
+  // the time that really passed between the two: on hardware a position is
+  // a bus read (at irregular times, and it may fail: then none is taken),
+  // so one tick's difference over the nominal period overstated the speed.
+  constexpr double kSpeedSpan_s = 0.02;
+  const auto measure = [this]() -> std::optional<JointAngles> {
+    if (sim_ || !hw_.bus->has_position_feedback()) {
+      return measured_angles_rad();
     }
-    last = now;
+    if (auto units = hw_.bus->read_positions()) {
+      return controller_->to_angles(*units);
+    }
+    return std::nullopt;
+  };
+  JointAngles last = measured_angles_rad();
+  double last_s = time_s();
+  auto track_speed = [&] {
+    const double t_s = time_s();
+    if (t_s - last_s < kSpeedSpan_s - 1e-9) {
+      return;
+    }
+    const std::optional<JointAngles> now = measure();
+    if (!now) {
+      return;
+    }
+    for (std::size_t i = 0; i < 3; ++i) {
+      r.peak_speed_rad_s[i] =
+          std::max(r.peak_speed_rad_s[i], std::abs((*now)[i] - last[i]) / (t_s - last_s));
+    }
+    last = *now;
+    last_s = t_s;
   };
   while (!controller_->plan_done() && controller_->state() == ControllerState::moving) {
     for (std::size_t k = 0; k < burst && !controller_->plan_done(); ++k) {
       run_ticks(1);
-      track_speed(dt);
+      track_speed();
     }
     if (progress) {
       const PlanSample& s =
@@ -293,7 +358,7 @@ Result<MoveResult> RigSession::execute(const Plan& planned, const Rotation& targ
   const double deadline = time_s() + (feedback ? options_.settle_timeout_s : hobby_settle_s_);
   while (!settled() && time_s() < deadline) {
     run_ticks(1);
-    track_speed(dt);
+    track_speed();
   }
   r.time_taken_s = time_s() - t0;
   r.reached = measured_orientation();

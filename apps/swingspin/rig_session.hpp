@@ -26,9 +26,10 @@ namespace swingspin::app {
 
 /// The devices of a hardware session (see open_hardware).
 struct HardwareParts {
-  std::unique_ptr<ServoBus> bus;         ///< required: the servo driver, opened (Inactive)
-  std::unique_ptr<DigitalInput> estop;   ///< optional: latches the stop when asserted
-  std::unique_ptr<DigitalOutput> power;  ///< optional: servo power, off on stop and fault
+  std::unique_ptr<ServoBus> bus;        ///< required: the servo driver, opened (Inactive)
+  std::unique_ptr<DigitalInput> estop;  ///< optional: latches the stop when asserted
+  /// optional: servo power, off on stop and fault, on again by recover()
+  std::unique_ptr<DigitalOutput> power;
   /// Re-opens the bus after a lost link, or clears its latched fault
   /// (setup-time; lands in Inactive).
   std::function<Status()> reconnect;
@@ -71,7 +72,7 @@ class RigSession {
   /// the controller starts from its measured position (the last command
   /// for a bus without feedback, which must then be given as
   /// `assumed_start_rad`: where the servos are believed to stand; nullopt
-  /// means the bus's own reading). Power is switched on after activation.
+  /// means the bus's own reading). Power is switched on before activation.
   static Result<std::unique_ptr<RigSession>> open_hardware(
       const RigDescription& rig, const SessionOptions& options, HardwareParts parts,
       const std::optional<JointAngles>& assumed_start_rad = std::nullopt);
@@ -112,11 +113,19 @@ class RigSession {
   /// Hardware after a lost link or a device fault: re-opens the link or
   /// clears the device's fault; the bus lands Inactive (never straight
   /// back to Active) and the controller's latch stays until recover().
-  /// Setup-time (between moves). Ok when there is nothing to do.
+  /// The servo power comes on for it (a Dynamixel answers only when
+  /// powered), except while the e-stop input is asserted, a stop signal
+  /// came or the controller is stopped. Setup-time (between moves). Ok
+  /// when there is nothing to do.
   Status reconnect_devices();
-  /// After a stop or a fault (the explicit acknowledge): reconnects as
-  /// above, clears the latch and restarts the controller from the measured
-  /// position.
+  /// After a stop or a fault (the explicit acknowledge): refused, with
+  /// nothing changed, while the e-stop input is asserted or a stop signal
+  /// came (install_stop_signals). Otherwise clears the latch; then, when
+  /// the servo power was cut (the tick cuts it on a stop or a fault), the
+  /// link was lost or the bus faulted: the bus is taken down, the power
+  /// comes back on, the bus is re-opened as above if need be, and the
+  /// controller restarts from the position measured with the power on
+  /// (the bus re-activated holding it). Setup-time (between moves).
   Status recover();
   /// What the real-time set-up did (only tried when pacing to the wall
   /// clock; a simulated clock needs no priority).
@@ -132,6 +141,10 @@ class RigSession {
   RigSession(const RigDescription& rig, const SessionOptions& options)
       : rig_(rig), options_(options) {}
   bool settled() noexcept;
+  /// Whether the servo power may come on: no e-stop asserted, no stop
+  /// signal, no latched stop showing.
+  bool may_power() noexcept;
+  void set_power(bool on) noexcept;
   Status start_controller(const JointAngles& start_rad);
   Result<MoveResult> execute(const Plan& plan, const Rotation& target,
                              const std::function<void(const MoveProgress&)>& progress);
@@ -150,6 +163,9 @@ class RigSession {
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<drivers::RtLoop> loop_;
   double wall_s_ = 0.0;
+  /// The tick (or a failed start) switched the servo power off and it has
+  /// not been switched on since: the bus must be re-activated after power.
+  bool power_cut_ = false;
   drivers::RealtimeSetup realtime_;
 };
 

@@ -24,6 +24,7 @@
 
 #include "swingspin/core/angles.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
+#include "swingspin/rigfile/devices.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 #include "swingspin/sim/sim_rig.hpp"
 #include "swingspin/sim/wire/dynamixel_device.hpp"
@@ -303,15 +304,17 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
       ->check(CLI::Range(0.0, 10000.0));
   sim->add_option("--seed", options.seed, "Seed of the fault draws and the sensor's noise")
       ->capture_default_str();
-  sim->add_flag("--maestro-crc", options.maestro_crc,
-                "The Maestro expects a CRC-7 byte after every packet (its 'Enable CRC')");
+  sim->add_flag(
+      "--maestro-crc", options.maestro_crc,
+      "The Maestro expects a CRC-7 byte after every packet (its 'Enable CRC'; also when the "
+      "rig file's [devices.servos] says crc = true)");
   sim->add_option("--maestro-channels", options.maestro_channels,
                   "The Maestro model by its channels: 6 (Micro), 12, 18, 24 (Mini: Set Multiple "
                   "Targets); default: the smallest that has the rig's channels")
       ->check(CLI::IsMember({6, 12, 18, 24}));
   sim->add_option("--baud", options.baud,
-                  "The servo line's baud for the modelled wire time (default: Maestro 115200, "
-                  "Dynamixel 57600)")
+                  "The servo line's baud for the modelled wire time (default: the rig file's "
+                  "[devices.servos] baud, else Maestro 115200, Dynamixel 57600)")
       ->check(CLI::Range(300, 4500000));
   sim->add_flag("--typical-imu", options.typical_imu,
                 "The sensor with typical errors: noise, latency, drift, a mounting error");
@@ -336,7 +339,8 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
   return sim;
 }
 
-int run_sim(const SimCmdOptions& options) {
+int run_sim(const SimCmdOptions& given) {
+  SimCmdOptions options = given;  // filled from the rig file's [devices] below
   const std::string rig_path =
       options.rig_path.empty() ? rigfile::default_rig_path() : options.rig_path;
   Result<RigDescription> rig = rigfile::load_rig_file(rig_path);
@@ -352,6 +356,20 @@ int run_sim(const SimCmdOptions& options) {
   Result<std::string> kind = servo_kind(*rig, options.servos);
   if (!kind) {
     return fail(kind.error().message, 2);
+  }
+  // The servo line as the rig file's [devices.servos] sets it up (its baud,
+  // the Maestro's CRC), so that `drive --hardware` on the same file finds the
+  // simulated controller configured as the real one; --baud and
+  // --maestro-crc win.
+  Result<rigfile::RigDevices> rig_devices = rigfile::load_rig_devices(rig_path);
+  if (!rig_devices) {
+    return fail(rig_devices.error().message, 1);
+  }
+  if (rig_devices->servos) {
+    if (options.baud == 0) {
+      options.baud = rig_devices->servos->baud;
+    }
+    options.maestro_crc = options.maestro_crc || rig_devices->servos->crc;
   }
   const std::string sensor =
       options.sensor.empty() ? (SWINGSPIN_SIM_HAS_BNO055 ? "bno055" : "none") : options.sensor;

@@ -4,8 +4,10 @@
 # shoulder model: the Codman sequence via the Maestro and via the Dynamixel
 # driver, faults on the line, a disconnect mid-motion, a frozen sensor.
 swingspin_gtest(integration_tests
+  session_power_test.cpp
   wire_loop_test.cpp
-  wire_faults_test.cpp)
+  wire_faults_test.cpp
+  bno055_wire_test.cpp)
 target_link_libraries(integration_tests PRIVATE
   swingspin::session swingspin::sim swingspin::drivers swingspin::rigfile swingspin::sequence
   swingspin_pty_interposer)
