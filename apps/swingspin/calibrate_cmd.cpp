@@ -395,8 +395,8 @@ CLI::App* add_calibrate_command(CLI::App& app, CalibrateOptions& o) {
       "palm in) and optionally a forward flexion, with prompts and progress; saves a file for "
       "`swingspin readout --calibration`. On the simulated rig the model performs the poses.");
   sub->add_option("--rig", o.rig_path,
-                  "Rig file (TOML): the sensor's nominal mounting, and the simulated rig; "
-                  "default: the gimbal");
+                  "Rig file (TOML): the sensor's nominal mounting, the simulated rig, and with "
+                  "--hardware or --port the sensor's [devices.sensor]; default: the gimbal");
   add_source_options(sub, o.source, true);
   sub->add_option("--output,-o", o.output_path, "Where to save the calibration")
       ->capture_default_str();
@@ -412,6 +412,9 @@ CLI::App* add_calibrate_command(CLI::App& app, CalibrateOptions& o) {
   sub->add_option("--timeout-s", o.timeout_s, "Give up a step after this long")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 3600.0));
+  sub->footer(
+      "A sensor: --hardware (the rig file's [devices.sensor]) or --port / --hid / --bridge; the "
+      "command line wins over the rig file. See docs/READOUT.md.");
   return sub;
 }
 
@@ -429,11 +432,18 @@ int run_calibrate(const CalibrateOptions& options) {
   if (!rig) {
     return fail(rig.error().message, 1);
   }
-  SourceOptions so = options.source;
+  auto resolved = resolve_source_options(options.source, rig_path);
+  if (!resolved) {
+    return fail(resolved.error().message, is_usage_error(resolved.error()) ? 2 : 1);
+  }
+  for (const std::string& w : resolved->warnings) {
+    std::fprintf(stderr, "swingspin calibrate: warning: %s\n", w.c_str());
+  }
+  SourceOptions so = resolved->options;
   so.sim.motion = "still";
   auto source = open_source(*rig, so);
   if (!source) {
-    return fail(source.error().message, 1);
+    return fail(source.error().message, is_usage_error(source.error()) ? 2 : 1);
   }
   SampleSource& src = **source;
 
@@ -461,6 +471,12 @@ int run_calibrate(const CalibrateOptions& options) {
   }
   std::printf("Saved to %s (use it: swingspin readout --calibration %s)\n",
               options.output_path.c_str(), options.output_path.c_str());
+  if (so.save_bno055_profile) {
+    if (Status st = src.save_sensor_profile(*so.save_bno055_profile); !st) {
+      return fail(st.error().message + " (the segment calibration is saved)", 1);
+    }
+    std::printf("BNO055 calibration profile saved to %s\n", so.save_bno055_profile->c_str());
+  }
   return 0;
 }
 

@@ -47,9 +47,11 @@ struct CalibrateOptions {
 };
 
 CLI::App* add_calibrate_command(CLI::App& app, CalibrateOptions& options);
-/// Exit status: 0 when saved; 1 when the rig file, the sensor, the
-/// calibration (never still, movement too small, ...) or the file fails; 2
-/// for options that conflict; 130 after Ctrl-C (nothing saved).
+/// Exit status: 0 when saved; 1 when the rig file (--hardware without
+/// [devices.sensor] included), the sensor, the calibration (never still,
+/// movement too small, ...), the file or --save-bno055-profile (after the
+/// calibration file is saved) fails; 2 for options that conflict; 130 after
+/// Ctrl-C (nothing saved).
 int run_calibrate(const CalibrateOptions& options);
 
 // --- the procedure, public for the tests -------------------------------------------

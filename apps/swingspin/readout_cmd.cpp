@@ -16,6 +16,7 @@
 
 #include "report.hpp"
 #include "swingspin/core/angles.hpp"
+#include "swingspin/drivers/bno055.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
 #include "swingspin/readout_io/calibration_file.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
@@ -570,9 +571,15 @@ Result<LoopResult> run_display_loop(SampleSource& source, ReadoutPipeline& pipel
 // --- the commands -----------------------------------------------------------------------
 
 void add_source_options(CLI::App* sub, SourceOptions& o, bool calibrating) {
+  sub->add_flag("--hardware", o.hardware,
+                "Read the sensor the rig file's [devices.sensor] names: its driver (bno055, hid, "
+                "bridge), port, baud, and for a BNO055 its mode, placement and calibration_file; "
+                "the options below override them (the command line wins)");
   sub->add_option("--port", o.port,
                   "Read a BNO055 on this serial port: a path, a `swingspin sim` link such as "
-                  "/tmp/swingspin-sim-PID/bno055, or usb:VID:PID[:SERIAL]");
+                  "/tmp/swingspin-sim-PID/bno055, or usb:VID:PID[:SERIAL]; its baud, mode, "
+                  "placement and calibration profile still come from the rig file's "
+                  "[devices.sensor] (driver bno055) where not given here");
   sub->add_option("--bridge", o.bridge_port,
                   "Read the firmware bridge's MPU-6050 on this serial port (an Arduino running "
                   "firmware_bridge, or `swingspin sim --firmware`), fused by swingspin's AHRS");
@@ -587,12 +594,34 @@ void add_source_options(CLI::App* sub, SourceOptions& o, bool calibrating) {
                   "for a real BNO055 or HID sensor)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "y", "z"}));
-  sub->add_option("--baud", o.baud, "BNO055 serial baud rate (default 115200)")
+  sub->add_option("--baud", o.baud,
+                  "Serial baud rate of the BNO055 or the bridge (default: the rig file's "
+                  "[devices.sensor] baud, else 115200)")
       ->check(CLI::Range(1200, 4000000));
   sub->add_option("--bno055-mode", o.bno055_mode,
-                  "BNO055 fusion: ndof (with the magnetometer) or imu (without)")
-      ->capture_default_str()
+                  "BNO055 fusion: ndof (with the magnetometer) or imu (without); default: the "
+                  "rig file's [devices.sensor] mode, else ndof")
       ->check(CLI::IsMember({"ndof", "imu"}));
+  sub->add_option("--bno055-placement", o.bno055_placement,
+                  "BNO055 axis remap written at setup: P0..P7 (datasheet 3.4) or the chip axes "
+                  "that become X,Y,Z, e.g. x,-z,y; default: the rig file's placement, else the "
+                  "chip's own (P1). Samples are turned back into the chip's own axes, so the "
+                  "rig's [sensor] mounting stays that of the chip")
+      ->check([](const std::string& text) -> std::string {
+        auto remap = drivers::bno055::parse_axis_remap(text);
+        return remap ? std::string() : remap.error().message;
+      });
+  sub->add_option("--bno055-profile", o.bno055_profile,
+                  "BNO055 calibration profile to restore at setup (saved by "
+                  "--save-bno055-profile); default: the rig file's calibration_file (relative "
+                  "to the rig file's folder), else none");
+  CLI::Option* save =
+      sub->add_option("--save-bno055-profile", o.save_profile_arg,
+                      "At the end, save the BNO055's calibration profile to this file (without "
+                      "one: the rig file's calibration_file); only once the chip reports itself "
+                      "fully calibrated (sys 3), else nothing is written and the exit status "
+                      "is 1")
+          ->expected(0, 1);
 
   std::vector<CLI::Option*> sim;
   if (!calibrating) {
@@ -630,9 +659,12 @@ void add_source_options(CLI::App* sub, SourceOptions& o, bool calibrating) {
                     ->check(CLI::Range(1.0, 1000.0)));
   sim.push_back(sub->add_option("--seed", o.sim.seed, "Simulated rig: seed of the sensor noise")
                     ->capture_default_str());
-  sub->parse_complete_callback([&o, hid, sim]() {
+  sub->parse_complete_callback([&o, hid, save, sim]() {
     if (hid->count() > 0) {
       o.hid = o.hid_arg;
+    }
+    if (save->count() > 0) {
+      o.save_bno055_profile = o.save_profile_arg;
     }
     o.sim_options_given = std::any_of(sim.begin(), sim.end(),
                                       [](const CLI::Option* opt) { return opt->count() > 0; });
@@ -650,8 +682,8 @@ CLI::App* add_readout_command(CLI::App& app, ReadoutOptions& o) {
       "spin, the globe, the quaternion, in the terminal (or --json, --record). Default: the "
       "simulated rig moving through Codman's paradox.");
   sub->add_option("--rig", o.rig_path,
-                  "Rig file (TOML): the sensor's nominal mounting, and the simulated rig; "
-                  "default: the gimbal");
+                  "Rig file (TOML): the sensor's nominal mounting, the simulated rig, and with "
+                  "--hardware or --port the sensor's [devices.sensor]; default: the gimbal");
   add_source_options(sub, o.source, false);
   sub->add_option("--calibration", o.calibration_path,
                   "Calibration file from `swingspin calibrate` (without one the readout is "
@@ -670,7 +702,8 @@ CLI::App* add_readout_command(CLI::App& app, ReadoutOptions& o) {
   sub->footer(
       "Angles in degrees, ISB (Wu et al. 2005), right arm: plane of elevation 0 = abduction, 90 = "
       "forward flexion; elevation positive raised; axial rotation positive internal. "
-      "Quaternions w first. See docs/READOUT.md.");
+      "Quaternions w first. A sensor: --hardware (the rig file's [devices.sensor]) or --port / "
+      "--hid / --bridge; the command line wins over the rig file. See docs/READOUT.md.");
   return sub;
 }
 
@@ -768,6 +801,14 @@ int run_readout(const ReadoutOptions& options) {
   if (!rig) {
     return fail(kCmd, rig.error().message, 1);
   }
+  auto resolved = resolve_source_options(options.source, rig_path);
+  if (!resolved) {
+    return fail(kCmd, resolved.error().message, is_usage_error(resolved.error()) ? 2 : 1);
+  }
+  for (const std::string& w : resolved->warnings) {
+    std::fprintf(stderr, "swingspin %s: warning: %s\n", kCmd, w.c_str());
+  }
+  const SourceOptions& source_options = resolved->options;
   // The calibration before the sensor: a bad file fails before a device opens.
   std::optional<readout_io::CalibrationFile> calibration;
   if (!options.calibration_path.empty()) {
@@ -783,13 +824,9 @@ int run_readout(const ReadoutOptions& options) {
   if (!view) {
     return fail(kCmd, view.error().message, 1);
   }
-  auto source = open_source(*rig, options.source);
+  auto source = open_source(*rig, source_options);
   if (!source) {
-    return fail(
-        kCmd, source.error().message,
-        source.error().code == ErrorCode::out_of_range && source.error().message.starts_with("--")
-            ? 2
-            : 1);
+    return fail(kCmd, source.error().message, is_usage_error(source.error()) ? 2 : 1);
   }
   SampleSource& src = **source;
 
@@ -863,6 +900,16 @@ int run_readout(const ReadoutOptions& options) {
     return fail(kCmd, result.error().message, 1);
   }
   print_summary(kCmd, *result, options.json ? stderr : stdout, recorder ? &*recorder : nullptr);
+  if (source_options.save_bno055_profile) {
+    const std::string& path = *source_options.save_bno055_profile;
+    if (Status st = src.save_sensor_profile(path); !st) {
+      return fail(kCmd, st.error().message, 1);
+    }
+    std::fprintf(options.json ? stderr : stdout,
+                 "  BNO055 calibration profile saved to %s (restored at setup when the rig "
+                 "file's [devices.sensor] calibration_file or --bno055-profile names it)\n",
+                 path.c_str());
+  }
   return 0;
 }
 

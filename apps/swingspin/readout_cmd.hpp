@@ -66,7 +66,8 @@ struct ReplayOptions {
 /// checks ->parsed() and calls run_readout.
 CLI::App* add_readout_command(CLI::App& app, ReadoutOptions& options);
 /// Exit status: 0 after a clean stop (duration, Ctrl-C, a closed pipe), 1
-/// when the rig file, the calibration file, the sensor or the recording
+/// when the rig file (--hardware without [devices.sensor] included), the
+/// calibration file, the sensor, the recording or --save-bno055-profile
 /// fails (the message says which and where), 2 for options that conflict.
 int run_readout(const ReadoutOptions& options);
 
@@ -76,11 +77,14 @@ CLI::App* add_replay_command(CLI::App& app, ReplayOptions& options);
 /// parsed, 2 for bad options.
 int run_replay(const ReplayOptions& options);
 
-/// Registers the sample-source options (--port, --hid, --world-up, --baud,
-/// --bno055-mode and the simulated rig's --motion, --two-sensors, --raw,
-/// --typical-errors, --mount-error-deg, --mount-error-axis, --pace,
+/// Registers the sample-source options (--hardware, --port, --bridge, --hid,
+/// --world-up, --baud, --bno055-mode, --bno055-placement, --bno055-profile,
+/// --save-bno055-profile and the simulated rig's --motion, --two-sensors,
+/// --raw, --typical-errors, --mount-error-deg, --mount-error-axis, --pace,
 /// --motion-speed-deg-s, --seed) on `sub`, and a parse callback that fills
-/// SourceOptions::hid and sim_options_given. Shared with `calibrate`.
+/// SourceOptions::hid, save_bno055_profile and sim_options_given. Shared
+/// with `calibrate`. The commands then combine them with the rig file's
+/// [devices.sensor] (resolve_source_options; the command line wins).
 void add_source_options(CLI::App* sub, SourceOptions& options, bool calibrating);
 
 // --- pieces of the readout, public for the tests ----------------------------------

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <limits>
+#include <system_error>
 #include <utility>
 
 #include "report.hpp"
@@ -16,6 +18,7 @@
 #include "swingspin/drivers/hid_sensor.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
 #include "swingspin/drivers/serial_port.hpp"
+#include "swingspin/rigfile/devices.hpp"
 #include "swingspin/sequence/sequence.hpp"
 #include "swingspin/sim/sim_raw_imu.hpp"
 #include "swingspin/sim/sim_rig.hpp"
@@ -544,6 +547,14 @@ std::string up_name(const Eigen::Vector3d& up) {
   return up.isApprox(Eigen::Vector3d::UnitZ()) ? "Z up" : "Y up";
 }
 
+/// The driver's message without its own prefix `driver_name` ("bno055 on
+/// NAME"; the source's own names the port: one "BNO055 on PORT: ..." in the
+/// end).
+std::string driver_detail(const std::string& message, const std::string& driver_name) {
+  const std::string own = driver_name + ": ";
+  return message.starts_with(own) ? message.substr(own.size()) : message;
+}
+
 class Bno055Source final : public SampleSource {
  public:
   static Result<std::unique_ptr<SampleSource>> create(const std::string& port,
@@ -559,13 +570,17 @@ class Bno055Source final : public SampleSource {
   [[nodiscard]] bool paced() const noexcept override { return true; }
   [[nodiscard]] Eigen::Vector3d up_world() const noexcept override { return up_; }
   [[nodiscard]] bool has_thorax_sensor() const noexcept override { return false; }
+  Status save_sensor_profile(const std::string& path) override;
 
  private:
   Bno055Source() = default;
   // The clock first: the sensor's reader uses it until the sensor is gone.
   drivers::SystemClock clock_;
   std::unique_ptr<drivers::Bno055Sensor> sensor_;
+  std::string port_;
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
+  /// q_chip_remapped^-1: turns a remapped sample back into the chip's axes.
+  Rotation q_remapped_chip_ = Rotation::identity();
   std::optional<double> last_t_s_;
   double next_reconnect_s_ = 0.0;
   std::string reconnect_error_;
@@ -583,6 +598,17 @@ Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& po
     return Error{ErrorCode::out_of_range,
                  "--bno055-mode " + o.bno055_mode + ": must be ndof or imu"};
   }
+  if (!o.bno055_placement.empty()) {
+    auto remap = drivers::bno055::parse_axis_remap(o.bno055_placement);
+    if (!remap) {
+      return Error{ErrorCode::out_of_range,
+                   "--bno055-placement " + o.bno055_placement + ": " + remap.error().message};
+    }
+    bo.axis_remap = *remap;
+  }
+  if (!o.bno055_profile.empty()) {
+    bo.calibration_file = o.bno055_profile;
+  }
   drivers::SerialOptions so;
   so.port = port;
   so.baud = o.baud != 0 ? o.baud : 115200;
@@ -591,19 +617,51 @@ Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& po
   if (!stream) {
     return Error{stream.error().code, "BNO055 on " + port + ": " + stream.error().message};
   }
-  const std::string resolved = (*stream)->name();
+  const std::string stream_name = (*stream)->name();
   std::unique_ptr<Bno055Source> s(new Bno055Source());
   auto sensor = drivers::Bno055Sensor::open(std::move(stream).value(), opener, s->clock_, bo);
   if (!sensor) {
-    return Error{sensor.error().code, "BNO055 on " + port + ": " + sensor.error().message};
+    return Error{sensor.error().code,
+                 "BNO055 on " + port + ": " +
+                     driver_detail(sensor.error().message, "bno055 on " + stream_name)};
   }
   s->sensor_ = std::move(sensor).value();
+  s->port_ = port;
+  s->q_remapped_chip_ = drivers::bno055::remap_rotation(bo.axis_remap).inverse();
   const bool simulated = drivers::is_pty_slave(port);
   s->up_ = device_up(o, simulated);
   s->description_ = "BNO055 on " + port + " (" + o.bno055_mode + ", " +
                     format("%.0f Hz", bo.sample_rate_hz) + ", world " + up_name(s->up_) +
-                    (simulated && !o.up_world ? ": a simulated device" : "") + ")";
+                    (simulated && !o.up_world ? ": a simulated device" : "");
+  if (!o.bno055_placement.empty()) {
+    s->description_ += "; placement " + o.bno055_placement + " (remap " +
+                       drivers::bno055::format_axis_remap(bo.axis_remap) +
+                       "), read in the chip's own axes";
+  }
+  if (!o.bno055_profile.empty()) {
+    s->description_ += "; calibration profile restored from " + o.bno055_profile;
+  }
+  s->description_ += ")";
   return std::unique_ptr<SampleSource>(std::move(s));
+}
+
+Status Bno055Source::save_sensor_profile(const std::string& path) {
+  const std::optional<drivers::bno055::CalibrationStatus> c = sensor_->calibration();
+  if (!c || c->sys < 3) {
+    return Error{
+        ErrorCode::out_of_range,
+        "BNO055 on " + port_ + ": calibration profile not saved to " + path +
+            (c ? format(": the chip is not fully calibrated yet (sys %u gyr %u acc %u mag %u; "
+                        "sys 3 is needed): keep it still, then turn it slowly about each axis "
+                        "and hold it in a few orientations",
+                        c->sys, c->gyr, c->acc, c->mag)
+               : std::string(": no calibration status read from the chip yet"))};
+  }
+  if (Status st = sensor_->save_calibration(path); !st) {
+    return Error{st.error().code,
+                 "BNO055 on " + port_ + ": " + driver_detail(st.error().message, sensor_->name())};
+  }
+  return {};
 }
 
 Status Bno055Source::poll(std::vector<SourceSample>& out) {
@@ -618,7 +676,7 @@ Status Bno055Source::poll(std::vector<SourceSample>& out) {
     last_t_s_ = s->t_s;
     SourceSample o;
     o.t_s = s->t_s;
-    o.q_world_imu = s->q_world_imu;
+    o.q_world_imu = s->q_world_imu * q_remapped_chip_;  // the chip's own axes
     o.sensor_calibration = s->calibration;
     o.stale = false;  // read() gives no sample while stale
     out.push_back(o);
@@ -1030,12 +1088,174 @@ std::string conflicting_source_options(const SourceOptions& options) {
     }
     return names + " name " + (given.size() == 2 ? "two" : "three") + " sensors: give one";
   }
-  if (!given.empty() && options.sim_options_given) {
+  if ((!given.empty() || options.hardware) && options.sim_options_given) {
     return "the simulated rig's options (--motion, --two-sensors, --raw, --typical-errors, "
-           "--mount-error-deg, --pace, ...) do not apply to a sensor on --port, --hid or "
-           "--bridge";
+           "--mount-error-deg, --pace, ...) do not apply to a sensor on --port, --hid, "
+           "--bridge or --hardware";
   }
   return {};
+}
+
+bool is_usage_error(const Error& e) {
+  return e.code == ErrorCode::out_of_range && e.message.starts_with("--");
+}
+
+namespace {
+
+/// `file` as named in the rig file at `rig_path`: a relative path is taken
+/// from the rig file's folder.
+std::string beside_rig_file(const std::string& file, const std::string& rig_path) {
+  const std::filesystem::path p(file);
+  if (p.is_absolute()) {
+    return file;
+  }
+  return (std::filesystem::path(rig_path).parent_path() / p).lexically_normal().string();
+}
+
+/// The --bno055-* options given, by name ("--bno055-mode, --bno055-placement").
+std::string bno055_options_given(const SourceOptions& o) {
+  std::vector<std::string> names;
+  if (!o.bno055_mode.empty()) {
+    names.emplace_back("--bno055-mode");
+  }
+  if (!o.bno055_placement.empty()) {
+    names.emplace_back("--bno055-placement");
+  }
+  if (!o.bno055_profile.empty()) {
+    names.emplace_back("--bno055-profile");
+  }
+  if (o.save_bno055_profile) {
+    names.emplace_back("--save-bno055-profile");
+  }
+  std::string out;
+  for (const std::string& n : names) {
+    out += (out.empty() ? "" : ", ") + n;
+  }
+  return out;
+}
+
+}  // namespace
+
+Result<ResolvedSourceOptions> resolve_source_options(const SourceOptions& cli,
+                                                     const std::string& rig_path) {
+  ResolvedSourceOptions r;
+  r.options = cli;
+  SourceOptions& o = r.options;
+  const bool named = !o.port.empty() || o.hid || !o.bridge_port.empty();
+  const bool save_to_rig_file = o.save_bno055_profile && o.save_bno055_profile->empty();
+  std::optional<rigfile::RigDevices> devices;
+  if ((o.hardware || !o.port.empty() || !o.bridge_port.empty() || save_to_rig_file) &&
+      !rig_path.empty()) {
+    auto d = rigfile::load_rig_devices(rig_path);
+    if (!d) {
+      return d.error();
+    }
+    devices = std::move(d).value();
+  }
+  const std::optional<rigfile::SensorPortConfig> rig_sensor =
+      devices ? devices->sensor : std::nullopt;
+
+  if (o.hardware && !named) {
+    if (!rig_sensor) {
+      return Error{ErrorCode::not_found,
+                   "--hardware: the rig file " + (rig_path.empty() ? "(none)" : rig_path) +
+                       " has no [devices.sensor] section, so it names no sensor to open: add "
+                       "one (driver, port, ...; rigs/README.md, \"[devices]\"), or name the "
+                       "sensor with --port, --hid or --bridge"};
+    }
+    if (rig_sensor->driver == "bno055") {
+      o.port = rig_sensor->port;
+    } else if (rig_sensor->driver == "hid") {
+      o.hid = rig_sensor->port;
+    } else {
+      o.bridge_port = rig_sensor->port;
+      if (o.bridge_port.empty() && devices->servos) {
+        o.bridge_port = devices->servos->port;
+      }
+      if (o.bridge_port.empty()) {
+        return Error{ErrorCode::not_found,
+                     "--hardware: the rig file " + rig_path +
+                         " has [devices.sensor] driver \"bridge\" without a port, and no "
+                         "[devices.servos] port either: name the bridge's serial port in one "
+                         "of them, or give --bridge PORT"};
+      }
+    }
+    if (rig_sensor->driver != "bno055") {
+      std::vector<std::string> ignored;
+      if (rig_sensor->mode != "ndof") {
+        ignored.emplace_back("mode");
+      }
+      if (!rig_sensor->placement.empty()) {
+        ignored.emplace_back("placement");
+      }
+      if (!rig_sensor->calibration_file.empty()) {
+        ignored.emplace_back("calibration_file");
+      }
+      if (!ignored.empty()) {
+        std::string keys;
+        for (const std::string& k : ignored) {
+          keys += (keys.empty() ? "" : ", ") + k;
+        }
+        r.warnings.push_back(rig_path + ": [devices.sensor] " + keys +
+                             " apply to a BNO055 only; ignored for driver \"" + rig_sensor->driver +
+                             "\"");
+      }
+    }
+  }
+
+  const bool bno055 = !o.port.empty();
+  std::string rig_profile;  // the rig file's calibration_file, resolved
+  if (bno055 && rig_sensor && rig_sensor->driver == "bno055") {
+    if (o.baud == 0) {
+      o.baud = rig_sensor->baud;
+    }
+    if (o.bno055_mode.empty()) {
+      o.bno055_mode = rig_sensor->mode;
+    }
+    if (o.bno055_placement.empty()) {
+      o.bno055_placement = rig_sensor->placement;
+    }
+    if (!rig_sensor->calibration_file.empty()) {
+      rig_profile = beside_rig_file(rig_sensor->calibration_file, rig_path);
+      if (o.bno055_profile.empty()) {
+        std::error_code ec;
+        if (std::filesystem::exists(rig_profile, ec)) {
+          o.bno055_profile = rig_profile;
+        } else {
+          r.warnings.push_back(
+              rig_path + ": [devices.sensor] calibration_file " + rig_profile +
+              " does not exist yet: the BNO055 calibrates from scratch (save a profile with "
+              "--save-bno055-profile once it is fully calibrated)");
+        }
+      }
+    }
+  }
+  if (!o.bridge_port.empty() && rig_sensor && rig_sensor->driver == "bridge" && o.baud == 0) {
+    o.baud = rig_sensor->baud;
+  }
+
+  if (!bno055) {
+    if (std::string given = bno055_options_given(cli); !given.empty()) {
+      return Error{ErrorCode::out_of_range,
+                   given +
+                       ": for a BNO055 only (--port, or --hardware with a [devices.sensor] "
+                       "of driver \"bno055\"), and the sensor here is " +
+                       (o.hid                    ? std::string("a HID sensor")
+                        : !o.bridge_port.empty() ? std::string("the firmware bridge's IMU")
+                                                 : std::string("the simulated rig's"))};
+    }
+  }
+  if (save_to_rig_file) {
+    if (rig_profile.empty()) {
+      return Error{ErrorCode::out_of_range,
+                   "--save-bno055-profile without a FILE saves to the rig file's "
+                   "[devices.sensor] calibration_file, and " +
+                       (rig_path.empty() ? std::string("there is no rig file") : rig_path) +
+                       " names none (for driver \"bno055\"): give the file"};
+    }
+    o.save_bno055_profile = rig_profile;
+  }
+  return r;
 }
 
 Result<std::unique_ptr<SampleSource>> open_source(const RigDescription& rig,
@@ -1050,7 +1270,15 @@ Result<std::unique_ptr<SampleSource>> open_source(const RigDescription& rig,
   DeviceSourceOptions device;
   device.up_world = *up;
   device.baud = options.baud;
-  device.bno055_mode = options.bno055_mode;
+  device.bno055_mode = options.bno055_mode.empty() ? "ndof" : options.bno055_mode;
+  device.bno055_placement = options.bno055_placement;
+  device.bno055_profile = options.bno055_profile;
+  const bool named = !options.port.empty() || options.hid || !options.bridge_port.empty();
+  if (options.hardware && !named) {
+    return Error{ErrorCode::out_of_range,
+                 "--hardware: the rig file's [devices.sensor] was not read "
+                 "(resolve_source_options)"};
+  }
   if (!options.port.empty()) {
     return open_bno055_source(options.port, device);
   }

@@ -7,7 +7,8 @@
 //      plan, tick by tick) moves the model so the readout has something to
 //      show, and the rig itself performs the calibration poses;
 //  (b) a Bosch BNO055 on a serial port (drivers/bno055.hpp), a real one or
-//      the simulated one `swingspin sim` serves on a pseudo-terminal;
+//      the simulated one `swingspin sim` serves on a pseudo-terminal, with
+//      its fusion mode, axis remap (placement) and calibration profile;
 //  (c) a HID Device Orientation sensor (drivers/hid_sensor.hpp);
 //  (d) the firmware bridge's MPU-6050 (drivers/bridge.hpp: an Arduino
 //      running firmware_bridge/, or `swingspin sim --firmware`), its raw
@@ -31,6 +32,19 @@
 // simulator's world, Y up; a real BNO055 or HID sensor reports Z up. The
 // source says which (up_world()); `auto` picks Y for the simulated rig and
 // for a device on a pseudo-terminal (a simulated device), Z otherwise.
+//
+// The rig file. Which sensor a command opens, and how, comes from the
+// command line and the rig file's [devices.sensor] together
+// (resolve_source_options): --hardware opens the sensor the rig file names,
+// --port / --hid / --bridge name one outright, and a BNO055 takes its baud,
+// mode, placement and calibration profile from the rig file unless the
+// command line gives them (the command line wins).
+//
+// Axis remap. A BNO055 with a placement other than the chip's default
+// reports in the remapped axes; its source turns every sample back into the
+// chip's own axes (q_world_chip = q_world_remapped * q_chip_remapped^-1), so
+// the rig's [sensor] mounting is always that of the chip's own axes and a
+// calibration stays valid when the placement changes.
 //
 // Threading: a source is used from one thread (the display loop). Device
 // sources own a driver whose reader thread runs in the background; poll()
@@ -140,6 +154,15 @@ class SampleSource {
   [[nodiscard]] virtual std::optional<Rotation> true_q_humerus_imu() const noexcept {
     return std::nullopt;
   }
+  /// BNO055: writes the chip's calibration profile to `path` (the driver's
+  /// text file, bno055::save_calibration_file), refused (out_of_range,
+  /// nothing written) unless the chip reports itself fully calibrated
+  /// (CALIB_STAT sys 3). Other sources keep no profile: out_of_range.
+  /// Setup-time: the sensor pauses for about 30 ms.
+  virtual Status save_sensor_profile(const std::string& /*path*/) {
+    return Error{ErrorCode::out_of_range,
+                 "this sensor keeps no calibration profile (only a BNO055 does)"};
+  }
 };
 
 // --- the simulated rig ----------------------------------------------------------
@@ -186,10 +209,19 @@ struct DeviceSourceOptions {
   std::optional<Eigen::Vector3d> up_world;
   int baud = 0;                      ///< BNO055: 0 = 115200
   std::string bno055_mode = "ndof";  ///< "ndof" or "imu"
+  /// BNO055 axis remap written at setup: "P0".."P7" or three signed chip
+  /// axes "x,-z,y" (bno055::parse_axis_remap); empty: the chip's default
+  /// (P1, no remap). The samples are turned back into the chip's axes.
+  std::string bno055_placement;
+  /// BNO055 calibration profile file restored at every setup (the
+  /// driver's format; save_sensor_profile writes one); empty: none.
+  std::string bno055_profile;
 };
 
 /// A BNO055 on `port` (a path, a `swingspin sim` link or usb:VID:PID).
-/// Errors as the serial port's and the driver's (they say what and where).
+/// Errors name the port once ("BNO055 on PORT: CHIP_ID read 0x00 ..."), as
+/// the serial port's and the driver's; out_of_range naming the option for a
+/// bad mode or placement; the profile file's own (naming it and the line).
 Result<std::unique_ptr<SampleSource>> open_bno055_source(const std::string& port,
                                                          const DeviceSourceOptions& options);
 /// A HID orientation sensor at `path` (/dev/hidrawN), or the first one
@@ -223,28 +255,79 @@ struct SourceOptions {
   std::string port;                ///< BNO055 port; empty: not a BNO055
   std::string bridge_port;         ///< the firmware bridge's port; empty: not the bridge
   std::optional<std::string> hid;  ///< HID sensor (empty string: the first found)
+  /// --hardware: the sensor the rig file's [devices.sensor] names (filled
+  /// into port, hid or bridge_port by resolve_source_options).
+  bool hardware = false;
   std::string world_up = "auto";
-  int baud = 0;
-  std::string bno055_mode = "ndof";
+  int baud = 0;             ///< 0: the rig file's, else the driver's default
+  std::string bno055_mode;  ///< "ndof" or "imu"; empty: the rig file's, else ndof
+  /// "P0".."P7" or "x,-z,y"; empty: the rig file's placement, else none.
+  std::string bno055_placement;
+  /// Profile to restore; empty: the rig file's calibration_file, else none.
+  std::string bno055_profile;
+  /// --save-bno055-profile [FILE]: save the profile at the end (an empty
+  /// string: to the rig file's calibration_file, filled in by
+  /// resolve_source_options).
+  std::optional<std::string> save_bno055_profile;
   SimSourceOptions sim;
   /// A simulated rig's option was given on the command line (refused with
   /// a device source).
   bool sim_options_given = false;
-  /// Parse storage of the command line (copied into hid and
-  /// sim.mount_error_axis when given).
+  /// Parse storage of the command line (copied into hid, save_bno055_profile
+  /// and sim.mount_error_axis when given).
   std::string hid_arg;
+  std::string save_profile_arg;
   std::vector<double> mount_error_axis_arg;
 };
 
-/// The simulated rig unless --port, --hid or --bridge says otherwise. Errors:
-/// out_of_range for conflicting options (exit status 2 in the commands),
-/// else the source's own.
+/// The command line's sensor options with the rig file's [devices.sensor]
+/// filled in.
+struct ResolvedSourceOptions {
+  SourceOptions options;
+  /// For stderr: a calibration_file that does not exist yet (the chip then
+  /// calibrates from scratch), settings of the rig file that do not apply
+  /// to its driver.
+  std::vector<std::string> warnings;
+};
+
+/// Reads the rig file at `rig_path`'s [devices] (only when a device is
+/// named: --hardware, --port, --bridge, or --save-bno055-profile without a
+/// file; the simulated rig never reads it) and combines it with the command
+/// line:
+///  - --hardware without --port / --hid / --bridge: the sensor of
+///    [devices.sensor] by its driver: bno055 -> port, hid -> hid (its port,
+///    or the first found), bridge -> bridge_port (its port, else
+///    [devices.servos]'s: the bridge is one board);
+///  - a BNO055 (either way) with a [devices.sensor] of driver bno055: baud,
+///    mode, placement and calibration_file where the command line leaves
+///    them empty; the bridge likewise takes the baud of a bridge entry;
+///  - calibration_file relative to the rig file's folder; one that does not
+///    exist is left out with a warning (the first run, before a profile has
+///    been saved), but stays the default target of --save-bno055-profile.
+/// Errors: the rig file's [devices] errors (file:line:key); not_found for
+/// --hardware when the rig file has no [devices.sensor] (the message names
+/// the file and the section) or its bridge entry names no port;
+/// out_of_range starting with the option's name (usage: exit status 2) for
+/// --bno055-* or --save-bno055-profile without a BNO055, and for
+/// --save-bno055-profile without a file when the rig file names none.
+Result<ResolvedSourceOptions> resolve_source_options(const SourceOptions& cli,
+                                                     const std::string& rig_path);
+
+/// The simulated rig unless --port, --hid or --bridge says otherwise (run
+/// resolve_source_options first for --hardware and the rig file's
+/// settings). Errors: out_of_range for conflicting options (exit status 2 in
+/// the commands), else the source's own.
 Result<std::unique_ptr<SampleSource>> open_source(const RigDescription& rig,
                                                   const SourceOptions& options);
 
 /// Options that cannot go together (both a port and a HID sensor, a
-/// simulated option with a device): the message, or empty when fine.
+/// simulated option with a device or --hardware): the message, or empty
+/// when fine.
 std::string conflicting_source_options(const SourceOptions& options);
+
+/// A usage error (exit status 2 in the commands): out_of_range with a
+/// message that starts with an option's name ("--...").
+bool is_usage_error(const Error& e);
 
 /// The rotation that carries thorax Y (up) onto `up_world`, the smallest
 /// one: the world as the thorax frame stands in it before any calibration.

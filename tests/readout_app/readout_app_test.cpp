@@ -18,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "parse_readout.hpp"
 #include "readout_cmd.hpp"
 #include "sensor_source.hpp"
 #include "swingspin/core/readout.hpp"
@@ -764,26 +765,8 @@ TEST(ReadoutLoop, ATerminalDisplayRestoresTheCursorAndRefreshesAtItsRate) {
 
 // --- the command line -----------------------------------------------------------------
 
-struct Parsed {
-  bool ok = false;
-  ReadoutOptions options;
-};
-Parsed parse_readout(std::vector<std::string> args) {
-  CLI::App app;
-  Parsed p;
-  add_readout_command(app, p.options);
-  std::vector<const char*> argv{"swingspin", "readout"};
-  for (const std::string& a : args) {
-    argv.push_back(a.c_str());
-  }
-  try {
-    app.parse(static_cast<int>(argv.size()), const_cast<char**>(argv.data()));  // NOLINT
-    p.ok = true;
-  } catch (const CLI::ParseError&) {
-    p.ok = false;
-  }
-  return p;
-}
+using test::parse_readout;
+using test::Parsed;
 
 TEST(ReadoutCommandLine, HidTakesAnOptionalPath) {
   Parsed none = parse_readout({});

@@ -250,5 +250,87 @@ else
   skip "the sim/drive/readout chain: $rig_maestro not found"
 fi
 
+# --- the rig file's [devices.sensor] on swingspin sim's BNO055 ---------------------------
+# A temporary copy of the Maestro rig with a [devices.sensor] naming the
+# simulated chip's link, placement P0 (not the chip's default P1) and a
+# calibration_file beside the rig file (a relative path). Each part runs on
+# a fresh `swingspin sim`: a fresh chip, calibrating from scratch.
+if [[ -r $rig_maestro ]]; then
+  start_sim() { # LINK-DIR
+    "$bin" sim --rig "$rig_maestro" --link-dir "$1" --duration 60 --status 0 > "$1.out" 2>&1 &
+    sim_pid=$!
+    for _ in $(seq 100); do
+      [[ -e $1/bno055 ]] && break
+      sleep 0.1
+    done
+  }
+  stop_sim() {
+    kill -INT "$sim_pid" 2> /dev/null
+    wait "$sim_pid" 2> /dev/null
+    sim_pid=
+  }
+  sensor_rig() { # FILE LINK [TOML LINE...]: the Maestro rig with a [devices.sensor]
+    {
+      cat "$rig_maestro"
+      printf '\n[devices.sensor]\ndriver = "bno055"\nport = "%s"\nplacement = "P0"\n' "$2"
+      printf '%s\n' "${@:3}"
+    } > "$1"
+  }
+  mkdir -p "$tmp/rigdir"
+  profile=$tmp/rigdir/chip_profile.txt
+
+  start_sim "$tmp/sim_a"
+  sensor_rig "$tmp/rigdir/save.toml" "$tmp/sim_a/bno055" 'calibration_file = "chip_profile.txt"'
+  "$bin" readout --rig "$tmp/rigdir/save.toml" --hardware --json --duration 7 \
+    --save-bno055-profile > "$tmp/hw.jsonl" 2> "$tmp/hw.err"
+  status=$?
+  stop_sim
+  n=$(wc -l < "$tmp/hw.jsonl")
+  check "readout --rig FILE --hardware reads the BNO055 the rig file names (status $status, $n samples)" \
+    bash -c '(( $0 == 0 && $1 >= 500 ))' "$status" "$n"
+  check "a calibration_file not saved yet is a warning, not an error" \
+    grep -q "chip_profile.txt does not exist yet" "$tmp/hw.err"
+  first_cal=$(head -1 "$tmp/hw.jsonl" | jq '.sensor_calibration // 0')
+  check "the fresh chip starts uncalibrated (sensor calibration $first_cal)" test "$first_cal" -lt 3
+  worst=$(jq '(.q_thorax_humerus[0] | fabs | if . > 1 then 1 else . end | acos) * 2 * 57.29577951308232' \
+    "$tmp/hw.jsonl" | max_abs)
+  check "with placement P0 the readout still shows the hanging arm (at most $worst deg off)" \
+    le "$worst" 1.5
+  check "--save-bno055-profile (no file) saves the chip's profile to the rig file's calibration_file" \
+    bash -c 'grep -q "^format bno055-calibration-1" "$0" && grep -q "sys 3" "$0"' "$profile"
+
+  start_sim "$tmp/sim_b"
+  sensor_rig "$tmp/rigdir/restore.toml" "$tmp/sim_b/bno055" 'calibration_file = "chip_profile.txt"' \
+    'mode = "imu"'
+  "$bin" readout --rig "$tmp/rigdir/restore.toml" --hardware --json --duration 1.5 \
+    > "$tmp/restored.jsonl" 2> "$tmp/restored.err"
+  status=$?
+  # A restored profile calibrates the simulated chip within 0.2 s of fusion;
+  # from scratch it takes 3 s (5 s with the magnetometer).
+  calibrated_at=$(jq -s '.[0].t_s as $t0 | [.[] | select(.sensor_calibration == 3)] |
+    if length > 0 then .[0].t_s - $t0 else 99 end' "$tmp/restored.jsonl")
+  check "the rig file's calibration_file is restored into a fresh chip at setup (calibrated ${calibrated_at} s after the first sample, status $status)" \
+    bash -c '(( $0 == 0 )) && awk -v t="$1" "BEGIN { exit !(t < 0.6) }"' "$status" "$calibrated_at"
+  "$bin" readout --rig "$tmp/rigdir/restore.toml" --port "$tmp/sim_b/bno055" --duration 0.5 \
+    > "$tmp/port_rig.out" 2>&1
+  check "readout --port P --rig FILE: placement, mode and profile still come from the rig file" \
+    bash -c 'grep -qF "BNO055 on $1 (imu, " "$0" && grep -qF "placement P0" "$0" && grep -qF "restored from $2" "$0"' \
+    "$tmp/port_rig.out" "$tmp/sim_b/bno055" "$profile"
+  "$bin" readout --rig "$tmp/rigdir/restore.toml" --port "$tmp/sim_b/bno055" --bno055-mode ndof \
+    --bno055-placement P2 --duration 0.5 > "$tmp/port_cli.out" 2>&1
+  check "the command line wins over the rig file (--bno055-mode ndof --bno055-placement P2)" \
+    bash -c 'grep -qF "BNO055 on $1 (ndof, " "$0" && grep -qF "placement P2" "$0"' \
+    "$tmp/port_cli.out" "$tmp/sim_b/bno055"
+  stop_sim
+else
+  skip "the rig file's [devices.sensor]: $rig_maestro not found"
+fi
+expect_error "readout --hardware with a rig file without [devices.sensor] names the file and the section" \
+  1 "$rig_maestro has no ?devices.sensor? section" "$bin" readout --rig "$rig_maestro" --hardware
+expect_error "calibrate --hardware likewise" 1 "has no ?devices.sensor? section" \
+  "$bin" calibrate --rig "$rig_maestro" --hardware
+expect_error "a BNO055 option without a BNO055 is a usage error" 2 "for a BNO055 only" \
+  "$bin" readout --hid --bno055-placement P0
+
 printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
 ((failed == 0))
