@@ -142,6 +142,7 @@ Result<std::unique_ptr<RigSession>> open_session(const RigDescription& rig,
   // The e-stop and the power line first: no motion without them when the
   // rig file asks for them, and powered servos before the bus is probed.
   std::unique_ptr<DigitalInput> estop;
+  std::string estop_name;
   std::string notes;
   if (devices.estop) {
     drivers::GpioInputConfig gc;
@@ -159,7 +160,8 @@ Result<std::unique_ptr<RigSession>> open_session(const RigDescription& rig,
       }
       notes += "; no e-stop (" + in.error().message + ")";
     } else {
-      notes += "; e-stop " + (*in)->description();
+      estop_name = (*in)->description();
+      notes += "; e-stop " + estop_name;
       estop = std::move(in).value();
     }
   }
@@ -174,8 +176,16 @@ Result<std::unique_ptr<RigSession>> open_session(const RigDescription& rig,
       return Error{out.error().code, "servo power enable: " + out.error().message};
     }
     notes += "; power " + (*out)->description();
-    (*out)->set(true);
     power = std::move(out).value();
+  }
+  // Nothing powered or probed while the e-stop is pressed.
+  if (estop && estop->asserted()) {
+    return Error{ErrorCode::out_of_range,
+                 "the e-stop (" + estop_name +
+                     ") is pressed: release it, then start again (nothing was powered)"};
+  }
+  if (power) {
+    power->set(true);
   }
   auto parts = open_servos(rig, servo);
   if (!parts) {

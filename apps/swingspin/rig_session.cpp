@@ -72,6 +72,16 @@ Result<std::unique_ptr<RigSession>> RigSession::open_hardware(
   if (parts.bus == nullptr) {
     return Error{ErrorCode::not_found, "no servo bus was opened"};
   }
+  if (parts.estop && parts.estop->asserted()) {
+    if (parts.power) {
+      parts.power->set(false);
+    }
+    return Error{ErrorCode::out_of_range,
+                 parts.description + ": the e-stop is pressed: release it first (nothing powered)"};
+  }
+  if (!(options.power_on_settle_s >= 0.0 && options.power_on_settle_s <= 10.0)) {
+    return Error{ErrorCode::out_of_range, "power_on_settle_s must lie within 0..10 s"};
+  }
   std::unique_ptr<RigSession> s(new RigSession(rig, options));
   s->hw_ = std::move(parts);
   s->description_ = s->hw_.description;
@@ -109,6 +119,11 @@ bool RigSession::may_power() noexcept {
 }
 
 Status RigSession::start_controller(const JointAngles& start_rad) {
+  // Never powered while the e-stop is pressed (at open either).
+  if (hw_.estop && hw_.estop->asserted()) {
+    return Error{ErrorCode::out_of_range,
+                 description_ + ": the e-stop is pressed: release it first (nothing powered)"};
+  }
   // Servo power first: powered servos are what the bus activates.
   set_power(true);
   if (auto st = controller_->start(start_rad); !st) {
@@ -156,10 +171,18 @@ Status RigSession::recover() {
     if (hw_.bus->state() == DeviceState::active) {
       hw_.bus->deactivate();
     }
+    // Power first, then wait for the servos to boot: the acknowledge reads
+    // where they stand, and an unpowered or booting Dynamixel answers
+    // nothing (every read would time out and count towards a fault).
+    const bool was_cut = power_cut_ && hw_.power;
+    set_power(true);
+    if (was_cut && options_.power_on_settle_s > 0.0) {
+      pacing_->sleep_until(pacing_->now_s() + options_.power_on_settle_s);
+    }
     if (!controller_->acknowledge_stop()) {
+      set_power(false);
       return pressed;
     }
-    set_power(true);
     if (auto st = reconnect_devices(); !st) {
       set_power(false);
       return st.error();
@@ -312,14 +335,14 @@ Result<MoveResult> RigSession::execute(const Plan& planned, const Rotation& targ
   JointAngles last = measured_angles_rad();
   double last_s = time_s();
   auto track_speed = [&] {
-    const double t_s = time_s();
-    if (t_s - last_s < kSpeedSpan_s - 1e-9) {
+    if (time_s() - last_s < kSpeedSpan_s - 1e-9) {
       return;
     }
     const std::optional<JointAngles> now = measure();
     if (!now) {
       return;
     }
+    const double t_s = time_s();  // after the read (which may have waited)
     for (std::size_t i = 0; i < 3; ++i) {
       r.peak_speed_rad_s[i] =
           std::max(r.peak_speed_rad_s[i], std::abs((*now)[i] - last[i]) / (t_s - last_s));

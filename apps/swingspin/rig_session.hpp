@@ -43,6 +43,11 @@ struct SessionOptions {
   /// How often move_to calls its progress callback, per second of rig
   /// time (between bursts of ticks; at most once a tick).
   double progress_hz = 20.0;
+  /// Hardware with a power-enable line: how long recover() waits after it
+  /// powers the servos again, before it reads or commands them (they boot:
+  /// a Dynamixel answers nothing meanwhile). An assumed figure, not a
+  /// datasheet value: set it to the servos' own boot time.
+  double power_on_settle_s = 0.5;
   sim::SimConfig sim;
 };
 

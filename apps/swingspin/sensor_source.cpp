@@ -615,7 +615,8 @@ Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& po
   const drivers::ByteStreamOpener opener = serial_opener(so);
   auto stream = opener();
   if (!stream) {
-    return Error{stream.error().code, "BNO055 on " + port + ": " + stream.error().message};
+    // The serial port's message names the port already.
+    return Error{stream.error().code, "BNO055: " + stream.error().message};
   }
   const std::string stream_name = (*stream)->name();
   std::unique_ptr<Bno055Source> s(new Bno055Source());
@@ -1170,7 +1171,11 @@ Result<ResolvedSourceOptions> resolve_source_options(const SourceOptions& cli,
     } else {
       o.bridge_port = rig_sensor->port;
       if (o.bridge_port.empty() && devices->servos) {
+        // One board: the servo line's port, at its baud unless given.
         o.bridge_port = devices->servos->port;
+        if (o.baud == 0 && rig_sensor->baud == 0) {
+          o.baud = devices->servos->baud;
+        }
       }
       if (o.bridge_port.empty()) {
         return Error{ErrorCode::not_found,

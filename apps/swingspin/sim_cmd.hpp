@@ -62,6 +62,6 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options);
 
 /// Serves the simulated devices; returns the exit status (0 after a clean
 /// stop, 1 when a device or pty could not be set up, 2 for bad options).
-int run_sim(const SimCmdOptions& options);
+int run_sim(const SimCmdOptions& given);
 
 }  // namespace swingspin::app

@@ -182,7 +182,11 @@ Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
     std::size_t received = 0;
     bool timed_out = false;
     for (;;) {
-      while (const auto p = parser_.next()) {
+      while (received < joints.size()) {
+        const auto p = parser_.next();
+        if (!p) {
+          break;
+        }
         std::size_t k = joints.size();
         for (std::size_t i = 0; i < joints.size(); ++i) {
           if (!seen[i] && ids_[joints[i]] == p->id) {
@@ -227,6 +231,12 @@ Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
         return r;
       }
       timed_out = r == Attempt::timeout;
+    }
+    // Bytes read past the last status expected (read_some takes what has
+    // come): not ours, dropped and counted, as prepare() would have.
+    if (parser_.buffered() > 0) {
+      link_.counters().discarded_bytes += parser_.buffered();
+      parser_.reset();
     }
     for (std::size_t i = 0; i < joints.size(); ++i) {
       if ((replies_[i].error & 0x7FU) != 0) {
@@ -577,7 +587,6 @@ void DynamixelBus::deactivate() noexcept {
 }
 
 bool DynamixelBus::health_check(std::size_t target_bytes) noexcept {
-  ++link_.counters().health_checks;
   std::span<const std::uint8_t> request(sync_read_hardware_.data(), sync_read_hardware_size_);
   if (target_bytes > 0) {
     std::copy_n(sync_read_hardware_.data(), sync_read_hardware_size_, tx_.data() + target_bytes);
@@ -587,10 +596,12 @@ bool DynamixelBus::health_check(std::size_t target_bytes) noexcept {
   const Attempt a = exchange(request, kAllJoints, 1, &wrote);
   if (target_bytes > 0) {
     if (!wrote) {
-      return false;  // the targets never went out
+      return false;  // the targets never went out: the check stays due
     }
     ++link_.counters().target_writes;
+    writes_since_check_ = 0;
   }
+  ++link_.counters().health_checks;
   if (!check_replies(a, kAllJoints, "Sync Read of Hardware Error Status")) {
     return link_.state() == DeviceState::active;
   }
@@ -622,7 +633,6 @@ bool DynamixelBus::write_targets(const Units& units) noexcept {
     // The check is due: its Sync Read goes in the same write as the Sync
     // Write (one transfer on a USB adapter, not two); the servos take the
     // packets in order, and a retry repeats both (the goals are the same).
-    writes_since_check_ = 0;
     return health_check(n);
   }
   if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {

@@ -428,16 +428,17 @@ void MaestroBus::deactivate() noexcept {
 }
 
 bool MaestroBus::health_check(std::size_t target_bytes) noexcept {
-  ++link_.counters().health_checks;
   std::uint16_t bits = 0;
   bool wrote = false;
   const Attempt a = get_errors(&bits, target_bytes, &wrote);
   if (target_bytes > 0) {
     if (!wrote) {
-      return false;  // the targets never went out
+      return false;  // the targets never went out: the check stays due
     }
     ++link_.counters().target_writes;
+    writes_since_check_ = 0;
   }
+  ++link_.counters().health_checks;
   if (a != Attempt::ok) {
     return link_.state() == DeviceState::active;
   }
@@ -458,7 +459,6 @@ bool MaestroBus::write_targets(const Units& units) noexcept {
       n + get_errors_size_ <= tx_.size()) {
     // The check is due: Get Errors goes in the same write as the targets
     // (one transfer on a USB adapter, not two).
-    writes_since_check_ = 0;
     return health_check(n);
   }
   if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {

@@ -122,6 +122,9 @@ class LibSerialPort final : public SerialPort {
       return failure(0, sp_last_error_code());
     }
     auto got = static_cast<std::size_t>(first);
+    if (got == 0 && need == 0 && !still_linked()) {
+      return {IoStatus::link_lost, 0, EIO};  // a hung-up tty reads 0 at once
+    }
     while (got < need) {
       if (t <= 0.0 || !still_linked()) {
         return finish(got, need);

@@ -40,6 +40,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cerrno>
@@ -630,6 +631,19 @@ void bm_floor(benchmark::State& state) {
   if (!c.error.empty()) {
     state.SkipWithError(c.error.c_str());
     return;
+  }
+  const DriverCase& sp = driver_case(O, drivers::SerialBackend::libserialport);
+  if (sp.error.empty()) {
+    const auto same = [](const std::vector<Exchange>& a, const std::vector<Exchange>& b) {
+      return a.size() == b.size() &&
+             std::equal(a.begin(), a.end(), b.begin(), [](auto& x, auto& y) {
+               return x.request == y.request && x.reply == y.reply;
+             });
+    };
+    if (!same(c.script, sp.script)) {
+      state.SkipWithError("the two transports' recordings differ: no common floor");
+      return;
+    }
   }
   auto responder = Responder::create();
   if (!responder) {

@@ -33,8 +33,10 @@ namespace swingspin::test {
 namespace {
 
 using ::testing::AllOf;
+using ::testing::Contains;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 // --- (a) fakes ----------------------------------------------------------
 
@@ -188,9 +190,12 @@ struct FakeRig {
   FakeBus* bus = nullptr;
   FakeEstop* estop = nullptr;
   std::unique_ptr<app::RigSession> session;
+  std::string open_error;  ///< why open_hardware refused, when it did
 };
 
-std::unique_ptr<FakeRig> open_fake_rig(bool feedback) {
+/// `estop_pressed`: the e-stop is down when the session opens (then
+/// nothing may power the servos, as open_session does not).
+std::unique_ptr<FakeRig> open_fake_rig(bool feedback, bool estop_pressed = false) {
   auto f = std::make_unique<FakeRig>();
   f->rig = load_rig(feedback ? "rigs/gimbal_yxy_dynamixel.toml" : "rigs/gimbal_yxy_maestro.toml");
   app::HardwareParts parts;
@@ -202,16 +207,28 @@ std::unique_ptr<FakeRig> open_fake_rig(bool feedback) {
   parts.bus = std::move(bus);
   parts.estop = std::move(estop);
   parts.power = std::make_unique<FakePower>(f->log);
-  // As open_session does: powered servos before the bus is read.
-  parts.power->set(true);
+  // As open_session does: powered servos before the bus is read, unless
+  // the e-stop is pressed.
+  f->estop->pressed = estop_pressed;
+  if (!estop_pressed) {
+    parts.power->set(true);
+  }
   parts.reconnect = [raw]() { return raw->reconnect(); };
   parts.description = feedback ? "fake Dynamixel" : "fake Maestro";
   app::SessionOptions so;
   so.rate_hz = 100.0;
   so.settle_timeout_s = 0.3;
+  so.power_on_settle_s = 0.02;
   auto s = app::RigSession::open_hardware(
       f->rig, so, std::move(parts),
       feedback ? std::nullopt : std::optional<JointAngles>(JointAngles{0.0, 0.0, 0.0}));
+  if (estop_pressed) {
+    EXPECT_FALSE(s) << "a session opened with the e-stop pressed";
+    if (!s) {
+      f->open_error = s.error().message;
+    }
+    return f;
+  }
   EXPECT_TRUE(s) << s.error().message;
   if (!s) {
     return nullptr;
@@ -303,6 +320,17 @@ TEST_P(SessionPower, EstopCutsThePowerAndRecoverPowersTheServosBeforeReactivatin
   EXPECT_THAT(f->log.events,
               ElementsAre("power on", "activate", "write", "power off", "write unpowered",
                           "deactivate", "power on", "activate", "write"));
+}
+
+TEST_P(SessionPower, AnEstopPressedAtOpenRefusesTheSessionUnpowered) {
+  auto f = open_fake_rig(GetParam(), /*estop_pressed=*/true);
+  ASSERT_NE(f, nullptr);
+  EXPECT_EQ(f->session, nullptr);
+  EXPECT_THAT(f->open_error, HasSubstr("e-stop is pressed")) << f->open_error;
+  EXPECT_FALSE(f->log.power);
+  EXPECT_THAT(f->log.power_states, Not(Contains(true))) << "never powered";
+  EXPECT_EQ(f->log.unpowered_activations, 0);
+  EXPECT_THAT(f->log.events, Not(Contains("activate")));
 }
 
 TEST_P(SessionPower, AFaultCutsThePowerAndRecoverRestoresItBeforeReactivating) {

@@ -235,10 +235,10 @@ TEST(WireFaults, ADisconnectMidMotionStopsItAndTheBusComesBackInactive) {
   auto s = app::open_session(rig, "", b, {});
   ASSERT_TRUE(s) << s.error().message;
   app::RigSession& session = **s;
-  // The link drops 0.3 s into a 90 deg elevation (about 0.6 s long) and
-  // comes back 1.5 s later.
+  // The link drops 0.15 s into a 90 deg elevation (about 0.35 s long at
+  // the rig's speeds) and comes back 1.65 s later.
   const double t0 = w.server->now_s();
-  ASSERT_TRUE(w.server->disconnect_at(w.servos, t0 + 0.3));
+  ASSERT_TRUE(w.server->disconnect_at(w.servos, t0 + 0.15));
   ASSERT_TRUE(w.server->reconnect_at(w.servos, t0 + 1.8));
   const Rotation target = rotation_from_isb(0.0, 90.0 * kDeg, 0.0);
   auto m = session.move_to(target, PlanMode::swing_then_spin);

@@ -505,6 +505,13 @@ TEST(RigSensor, DriverErrorsNameThePortOnce) {
       << bad.error().message;
   EXPECT_NE(bad.error().message.find("bad_profile.txt"), std::string::npos) << bad.error().message;
   EXPECT_EQ(bad.error().message.find("bno055 on"), std::string::npos) << bad.error().message;
+
+  // A port that cannot be opened: the serial port's message names it.
+  const std::string missing = dir.file("no_such_port");
+  auto gone = open_bno055_source(missing, {});
+  ASSERT_FALSE(gone.has_value());
+  EXPECT_TRUE(gone.error().message.starts_with("BNO055: ")) << gone.error().message;
+  EXPECT_EQ(count(gone.error().message, missing), 1U) << gone.error().message;
 }
 
 // --- the command line -------------------------------------------------------------------

@@ -106,7 +106,7 @@ class OrientationFeed {
 
   explicit OrientationFeed(const StalenessRule& rule) noexcept : rule_(rule) {}
 
-  // Writer side (the reader thread) -----------------------------------------
+  // Writer side (the thread that polls the sensor) ---------------------------
 
   /// Streaming (re)starts at `t_s` with sample period `period_s` (> 0):
   /// ages count from here until the first sample, and the previous sample
