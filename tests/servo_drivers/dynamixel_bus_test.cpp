@@ -316,7 +316,8 @@ TEST_F(DynamixelBusTest, ADueHealthCheckGoesInTheSameWriteAsTheTargets) {
     ASSERT_GT(w.size(), 8U);
     EXPECT_EQ(w[4], 0xFE);
     EXPECT_EQ(w[7], 0x83) << "Sync Write first";
-    const std::size_t second = 7U + (w[5] | (w[6] << 8U));
+    const std::size_t second =
+        7U + (static_cast<std::size_t>(w[5]) | (static_cast<std::size_t>(w[6]) << 8U));
     ASSERT_LT(second + 8U, w.size());
     EXPECT_EQ(Bytes(w.begin() + static_cast<std::ptrdiff_t>(second),
                     w.begin() + static_cast<std::ptrdiff_t>(second) + 4),
