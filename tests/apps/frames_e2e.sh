@@ -191,8 +191,10 @@ check_interactive() {
     printf '%s\n' "${requests[i]}" >&"$to_frames"
     sent=$((sent + 1))
     reply=''
-    if ! IFS= read -r -t 5 reply <&"$from_frames"; then
-      fail "interactive ($how): no answer to line $((i + 1)) within 5 s of writing it (not flushed per line?)"
+    # Unflushed, the answer would never come while the input stays open:
+    # 30 s is a deadline for that failure, not a time the answer may take.
+    if ! IFS= read -r -t 30 reply <&"$from_frames"; then
+      fail "interactive ($how): no answer to line $((i + 1)) within 30 s of writing it (not flushed per line?)"
       ok=false
       break
     fi

@@ -42,7 +42,7 @@ if(_fw_available AND TARGET swingspin::firmware_sim)
   # Alone: the board is simulated in real time on this machine's cores, and
   # a test that takes both (the browser test's software WebGL) can starve
   # it past the driver's 250 ms Ack budget.
-  set_tests_properties(sim_firmware_e2e PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+  set_tests_properties(sim_firmware_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 else()
   if(NOT _fw_available)
     set(_why "the firmware images were not built (avr-gcc not found at configure time, or SWINGSPIN_BUILD_FIRMWARE=OFF)")

@@ -43,52 +43,74 @@ die() {
   exit 1
 }
 
+# wait_until SECONDS COMMAND...: until the command succeeds (SECONDS is a
+# deadline for a failure, not a time to wait).
+wait_until() {
+  local secs=$1 i
+  shift
+  for ((i = 0; i < secs * 20; ++i)); do
+    "$@" && return 0
+    sleep 0.05
+  done
+  return 1
+}
+
 "$bin" sim --firmware --link-dir "$tmp/links" --status 0.5 > "$tmp/sim.out" 2>&1 &
 sim_pid=$!
 # The banner comes once the pty and its link are made.
-for ((i = 0; i < 150; ++i)); do
-  grep -q 'firmware bridge (atmega328p' "$tmp/sim.out" 2> /dev/null && break
-  sleep 0.1
-done
+wait_until 30 grep -q 'firmware bridge (atmega328p' "$tmp/sim.out"
 grep -q 'firmware bridge (atmega328p' "$tmp/sim.out" || die "the sim did not say what it serves"
 [[ -e $tmp/links/bridge ]] || die "no link $tmp/links/bridge"
 
-timeout 60 "$bin" drive --rig "$repo/rigs/gimbal_yxy.toml" --port "$tmp/links/bridge" \
+timeout 180 "$bin" drive --rig "$repo/rigs/gimbal_yxy.toml" --port "$tmp/links/bridge" \
   --sequence "$repo/sequences/codman.seq" --json > "$tmp/drive.out" 2> "$tmp/drive.err" ||
   die "drive failed: $(cat "$tmp/drive.err")"
 moves=$(grep -c '"event":"move"' "$tmp/drive.out")
 ((moves == 4)) || die "drive made $moves moves, not 4"
 printf 'ok   drive through the firmware bridge: 4 moves\n'
 
-# Two status periods for the model to settle and report.
-sleep 1.2
-last=$(grep 'joints(deg)' "$tmp/sim.out" | tail -n 1)
-read -r j1 j2 j3 <<< "$(sed -n 's/.*joints(deg) *\([-0-9.e]*\) *\([-0-9.e]*\) *\([-0-9.e]*\).*/\1 \2 \3/p' <<< "$last")"
-[[ -n ${j3-} ]] || die "no joint angles in the sim's status line: $last"
-# Y-X-Y gimbal: Codman's end is plane 0, elevation 0, axial -90 (within
-# the hobby servos' 5 us deadband, about 0.5 deg, and a little more).
-awk -v a="$j1" -v b="$j2" -v c="$j3" 'BEGIN {
-  d = c + 90; if (d < 0) d = -d
-  e = b; if (e < 0) e = -e
-  exit !(d < 1.5 && e < 1.5)
-}' || die "the model ended at joints $j1 $j2 $j3 deg, not (any, 0, -90)"
+# The model settles after the last command: wait for a status line (one
+# every 0.5 s) that shows Codman's end on the Y-X-Y gimbal, plane any,
+# elevation 0, axial -90 (within the hobby servos' 5 us deadband, about
+# 0.5 deg, and a little more); the last one is checked.
+joints() { # the joint angles of the sim's last status line
+  sed -n 's/.*joints(deg) *\([-0-9.e]*\) *\([-0-9.e]*\) *\([-0-9.e]*\).*/\1 \2 \3/p' "$tmp/sim.out" | tail -n 1
+}
+at_codman_end() {
+  local j1 j2 j3
+  read -r j1 j2 j3 <<< "$(joints)"
+  [[ -n ${j3-} ]] && awk -v b="$j2" -v c="$j3" 'BEGIN {
+    d = c + 90; if (d < 0) d = -d
+    e = b; if (e < 0) e = -e
+    exit !(d < 1.5 && e < 1.5)
+  }'
+}
+wait_until 30 at_codman_end
+read -r j1 j2 j3 <<< "$(joints)"
+[[ -n ${j3-} ]] || die "no joint angles in the sim's status lines: $(grep 'joints' "$tmp/sim.out" | tail -n 1)"
+at_codman_end || die "the model ended at joints $j1 $j2 $j3 deg, not (any, 0, -90)"
 printf 'ok   the simulated model ended at joints %s %s %s deg (axial -90, arm at the side)\n' \
   "$j1" "$j2" "$j3"
-
 # The arm raised, then read back through the firmware's IMU stream: the
 # MPU-6050 on the simulated humerus, the bridge driver, swingspin's AHRS.
-timeout 30 "$bin" drive --rig "$repo/rigs/gimbal_yxy.toml" --port "$tmp/links/bridge" \
+timeout 120 "$bin" drive --rig "$repo/rigs/gimbal_yxy.toml" --port "$tmp/links/bridge" \
   --isb 90 90 0 \
   > /dev/null 2> "$tmp/drive.err" || die "drive --isb 90 90 0 failed: $(cat "$tmp/drive.err")"
-timeout 30 "$bin" readout --rig "$repo/rigs/gimbal_yxy.toml" --bridge "$tmp/links/bridge" --json \
-  --duration 4 > "$tmp/readout.out" 2> "$tmp/readout.err" ||
-  die "readout --bridge failed: $(cat "$tmp/readout.err")"
+# 400 samples of the 100 Hz stream (the AHRS settles on the accelerometer
+# within them), then Ctrl-C.
+"$bin" readout --rig "$repo/rigs/gimbal_yxy.toml" --bridge "$tmp/links/bridge" --json \
+  > "$tmp/readout.out" 2> "$tmp/readout.err" &
+readout_pid=$!
+wait_until 120 bash -c '(( $(wc -l < "$0") > 400 )) || ! kill -0 "$1" 2> /dev/null' \
+  "$tmp/readout.out" "$readout_pid"
+kill -INT "$readout_pid" 2> /dev/null
+wait "$readout_pid" || die "readout --bridge failed: $(cat "$tmp/readout.err")"
 n=$(wc -l < "$tmp/readout.out")
-((n > 200)) || die "readout --bridge gave $n samples in 4 s (the stream is 100 Hz)"
+((n > 400)) || die "readout --bridge gave $n samples, not over 400"
 elev=$(tail -n 1 "$tmp/readout.out" | jq '.isb.elevation_deg')
 awk -v e="$elev" 'BEGIN { d = e - 90; if (d < 0) d = -d; exit !(d < 2) }' ||
   die "readout --bridge: elevation $elev deg, not 90 (within 2)"
-printf 'ok   readout --bridge through the firmware: %d samples in 4 s, elevation %.1f deg\n' \
+printf 'ok   readout --bridge through the firmware: %d samples, elevation %.1f deg\n' \
   "$n" "$elev"
 
 kill -INT "$sim_pid"

@@ -66,6 +66,38 @@ le() {
   awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 <= b + 0) }'
 }
 
+# wait_until SECONDS COMMAND...: until the command succeeds (SECONDS is a
+# deadline for a failure, not a time to wait).
+wait_until() {
+  local secs=$1 i
+  shift
+  for ((i = 0; i < secs * 20; ++i)); do
+    "$@" && return 0
+    sleep 0.05
+  done
+  return 1
+}
+# has_line FILE JQ-CONDITION: a complete JSON line of FILE meets the
+# condition (a line being written is not read: only those before it).
+has_line() {
+  jq -n -e "first(inputs | select($2)) | true" "$1" > /dev/null 2>&1
+}
+# run_until OUT ERR SECONDS JQ-CONDITION COMMAND...: runs the command
+# (stdout to OUT, stderr to ERR) until a JSON line of OUT meets the
+# condition or it ends, then stops it with SIGINT (Ctrl-C); SECONDS is a
+# deadline for a failure. Sets run_status to its exit status.
+run_until() {
+  local out=$1 err=$2 secs=$3 condition=$4 pid
+  shift 4
+  "$@" > "$out" 2> "$err" &
+  pid=$!
+  wait_until "$secs" bash -c '! kill -0 "$0" 2> /dev/null || jq -n -e "first(inputs | select($1)) | true" "$2" > /dev/null 2>&1' \
+    "$pid" "$condition" "$out"
+  kill -INT "$pid" 2> /dev/null
+  wait "$pid"
+  run_status=$?
+}
+
 rig_maestro=$repo/rigs/gimbal_yxy_maestro.toml
 
 # --- the commands are there ------------------------------------------------------------
@@ -121,7 +153,12 @@ if command -v script > /dev/null; then
     bash -c '(( $(grep -o $'"'"'\x1b\\[2J'"'"' "$0" | wc -l) == 1 ))' "$tmp/tty.out"
   display_hz=$(grep -o 'display [0-9.]* Hz (' "$tmp/tty.out" | grep -o '[0-9.]*' | head -1)
   check "the summary measures the refresh rate (${display_hz:-none} Hz)" le 20 "${display_hz:-0}"
-  script -qfec "timeout --preserve-status -s INT 1.5 $bin readout" /dev/null > "$tmp/int.out" 2>&1
+  # Ctrl-C once the display runs (its first frame is on the terminal).
+  script -qfec "echo \$\$ > $tmp/int.pid; exec $bin readout" /dev/null > "$tmp/int.out" 2>&1 &
+  script_pid=$!
+  wait_until 30 grep -q $'\x1b\\[H' "$tmp/int.out"
+  kill -INT "$(cat "$tmp/int.pid")"
+  wait "$script_pid"
   status=$?
   tail_bytes=$(tail -c 400 "$tmp/int.out")
   check "Ctrl-C (SIGINT) exits 0 (status $status)" test "$status" -eq 0
@@ -157,8 +194,10 @@ check "the cut recording replays its complete rows" \
 start=$(date +%s.%N)
 "$bin" replay "$tmp/rec.csv" --speed 4 > /dev/null 2>&1
 took=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }')
-check "replay keeps the recorded pace (6 s at --speed 4 took $took s)" \
-  bash -c 'awk -v t="$0" "BEGIN { exit !(t > 1.3 && t < 3.0) }"' "$took"
+# 6 s at 4 times the pace: never under 1.5 s (less a frame); over 6 s it
+# would not have sped up (a bound a loaded machine cannot reach by chance).
+check "replay keeps the recorded pace (6 s at --speed 4 took $took s: 1.4 to 5 s)" \
+  bash -c 'awk -v t="$0" "BEGIN { exit !(t > 1.4 && t < 5.0) }"' "$took"
 
 # --- calibrate a mis-mounted sensor, then read out with it ----------------------------
 "$bin" calibrate --mount-error-deg 15 --functional --countdown-s 0 --pace 0 \
@@ -220,30 +259,32 @@ expect_error "a file that is not a recording is refused" 1 "garbage.csv" \
 # --- Done when: the readout on `swingspin sim`'s BNO055 while drive moves the rig ---------
 if [[ -r $rig_maestro ]]; then
   links=$tmp/sim
-  "$bin" sim --rig "$rig_maestro" --link-dir "$links" --duration 60 > "$tmp/sim.out" 2>&1 &
+  "$bin" sim --rig "$rig_maestro" --link-dir "$links" --duration 600 > "$tmp/sim.out" 2>&1 &
   sim_pid=$!
-  for _ in $(seq 100); do
-    [[ -e $links/bno055 && -e $links/maestro ]] && break
-    sleep 0.1
-  done
-  "$bin" readout --port "$links/bno055" --json --duration 7 > "$tmp/port.jsonl" 2> "$tmp/port.err" &
+  wait_until 30 test -e "$links/bno055" -a -e "$links/maestro"
+  # The readout runs from its first sample (the arm hanging) until it shows
+  # the pose drive moved the rig to; then Ctrl-C.
+  "$bin" readout --port "$links/bno055" --json > "$tmp/port.jsonl" 2> "$tmp/port.err" &
   readout_pid=$!
-  sleep 1.5
-  "$bin" drive --rig "$rig_maestro" --port "$links/maestro" --isb 90 90 0 > "$tmp/drive.out" 2>&1
+  wait_until 30 has_line "$tmp/port.jsonl" 'true'
+  timeout 120 "$bin" drive --rig "$rig_maestro" --port "$links/maestro" --isb 90 90 0 > "$tmp/drive.out" 2>&1
   drive_status=$?
+  at_pose='(.isb.plane_deg - 90 | fabs) < 1.5 and (.isb.elevation_deg - 90 | fabs) < 1.5 and (.isb.axial_deg | fabs) < 1.5 and .stale == false'
+  wait_until 30 bash -c 'tail -n 2 "$0" | head -n 1 | jq -e "$1" > /dev/null 2>&1' "$tmp/port.jsonl" "$at_pose"
+  kill -INT "$readout_pid"
   wait "$readout_pid"
   readout_status=$?
   kill -INT "$sim_pid" 2> /dev/null
   wait "$sim_pid" 2> /dev/null
   sim_pid=
   n=$(wc -l < "$tmp/port.jsonl")
+  during=$(jq -s 'map(select(.isb.elevation_deg > 10 and .isb.elevation_deg < 80)) | length' "$tmp/port.jsonl")
   last=$(tail -1 "$tmp/port.jsonl" | jq -c '[.isb.plane_deg, .isb.elevation_deg, .isb.axial_deg, .stale]')
-  check "readout --port on swingspin sim's BNO055 runs while drive moves the rig (status $readout_status, drive $drive_status, $n samples)" \
-    bash -c '(( $0 == 0 && $1 == 0 && $2 >= 500 ))' "$readout_status" "$drive_status" "$n"
+  check "readout --port on swingspin sim's BNO055 runs while drive moves the rig (status $readout_status, drive $drive_status, $n samples, $during on the way up)" \
+    bash -c '(( $0 == 0 && $1 == 0 && $2 >= 1 ))' "$readout_status" "$drive_status" "$during"
   # The hobby servos stop within their deadband (0.5 deg) of the target.
   check "the live angles reach the driven pose ISB 90 90 0 within 1.5 deg ($last)" \
-    bash -c 'jq -e "(.[0] - 90 | fabs) < 1.5 and (.[1] - 90 | fabs) < 1.5 and (.[2] | fabs) < 1.5 and (.[3] == false)" <<< "$0" > /dev/null' \
-    "$last"
+    bash -c 'jq -e "$1" <<< "$0" > /dev/null' "$(tail -1 "$tmp/port.jsonl")" "$at_pose"
   first=$(head -1 "$tmp/port.jsonl" | jq '.isb.elevation_deg')
   check "and started from the arm hanging (elevation $first deg)" le "${first#-}" 1.5
 else
@@ -257,12 +298,9 @@ fi
 # a fresh `swingspin sim`: a fresh chip, calibrating from scratch.
 if [[ -r $rig_maestro ]]; then
   start_sim() { # LINK-DIR
-    "$bin" sim --rig "$rig_maestro" --link-dir "$1" --duration 60 --status 0 > "$1.out" 2>&1 &
+    "$bin" sim --rig "$rig_maestro" --link-dir "$1" --duration 600 --status 0 > "$1.out" 2>&1 &
     sim_pid=$!
-    for _ in $(seq 100); do
-      [[ -e $1/bno055 ]] && break
-      sleep 0.1
-    done
+    wait_until 30 test -e "$1/bno055"
   }
   stop_sim() {
     kill -INT "$sim_pid" 2> /dev/null
@@ -281,13 +319,20 @@ if [[ -r $rig_maestro ]]; then
 
   start_sim "$tmp/sim_a"
   sensor_rig "$tmp/rigdir/save.toml" "$tmp/sim_a/bno055" 'calibration_file = "chip_profile.txt"'
-  "$bin" readout --rig "$tmp/rigdir/save.toml" --hardware --json --duration 7 \
-    --save-bno055-profile > "$tmp/hw.jsonl" 2> "$tmp/hw.err"
-  status=$?
+  # Until the chip says it is fully calibrated (sys 3, after 3 s of fusion
+  # from scratch, 5 s with the magnetometer), then Ctrl-C: the profile is
+  # saved as the command ends.
+  run_until "$tmp/hw.jsonl" "$tmp/hw.err" 120 '.sensor_calibration == 3' \
+    "$bin" readout --rig "$tmp/rigdir/save.toml" --hardware --json --save-bno055-profile
+  status=$run_status
   stop_sim
   n=$(wc -l < "$tmp/hw.jsonl")
+  levels=$(jq -s -c 'map(.sensor_calibration) | unique' "$tmp/hw.jsonl")
   check "readout --rig FILE --hardware reads the BNO055 the rig file names (status $status, $n samples)" \
-    bash -c '(( $0 == 0 && $1 >= 500 ))' "$status" "$n"
+    bash -c '(( $0 == 0 && $1 >= 100 ))' "$status" "$n"
+  # The simulated chip learns in steps (a level each third of the time).
+  check "the fresh chip calibrates from scratch, level by level (levels seen: $levels)" \
+    test "$levels" = "[0,1,2,3]"
   check "a calibration_file not saved yet is a warning, not an error" \
     grep -q "chip_profile.txt does not exist yet" "$tmp/hw.err"
   first_cal=$(head -1 "$tmp/hw.jsonl" | jq '.sensor_calibration // 0')
@@ -302,15 +347,17 @@ if [[ -r $rig_maestro ]]; then
   start_sim "$tmp/sim_b"
   sensor_rig "$tmp/rigdir/restore.toml" "$tmp/sim_b/bno055" 'calibration_file = "chip_profile.txt"' \
     'mode = "imu"'
-  "$bin" readout --rig "$tmp/rigdir/restore.toml" --hardware --json --duration 1.5 \
-    > "$tmp/restored.jsonl" 2> "$tmp/restored.err"
-  status=$?
-  # A restored profile calibrates the simulated chip within 0.2 s of fusion;
-  # from scratch it takes 3 s (5 s with the magnetometer).
+  run_until "$tmp/restored.jsonl" "$tmp/restored.err" 120 '.sensor_calibration == 3' \
+    "$bin" readout --rig "$tmp/rigdir/restore.toml" --hardware --json
+  status=$run_status
+  # A restored profile calibrates the simulated chip after 0.2 s of fusion;
+  # from scratch it takes 3 s (5 s with the magnetometer). The bound halves
+  # the gap from scratch and leaves over a second for a loaded machine to
+  # read the chip late.
   calibrated_at=$(jq -s '.[0].t_s as $t0 | [.[] | select(.sensor_calibration == 3)] |
-    if length > 0 then .[0].t_s - $t0 else 99 end' "$tmp/restored.jsonl")
+    if length > 0 then .[0].t_s - $t0 | . * 1000 | round / 1000 else 99 end' "$tmp/restored.jsonl")
   check "the rig file's calibration_file is restored into a fresh chip at setup (calibrated ${calibrated_at} s after the first sample, status $status)" \
-    bash -c '(( $0 == 0 )) && awk -v t="$1" "BEGIN { exit !(t < 0.6) }"' "$status" "$calibrated_at"
+    bash -c '(( $0 == 0 )) && awk -v t="$1" "BEGIN { exit !(t < 1.5) }"' "$status" "$calibrated_at"
   "$bin" readout --rig "$tmp/rigdir/restore.toml" --port "$tmp/sim_b/bno055" --duration 0.5 \
     > "$tmp/port_rig.out" 2>&1
   check "readout --port P --rig FILE: placement, mode and profile still come from the rig file" \

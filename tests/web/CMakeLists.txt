@@ -14,7 +14,7 @@ target_compile_definitions(web_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOU
 # real binary read over HTTP.
 add_test(NAME web_commands_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web_commands_e2e.sh $<TARGET_FILE:swingspin>)
-set_tests_properties(web_commands_e2e PROPERTIES TIMEOUT 120)
+set_tests_properties(web_commands_e2e PROPERTIES TIMEOUT 300)
 
 add_executable(web_test_server web_test_server.cpp)
 target_link_libraries(web_test_server PRIVATE swingspin::web)
@@ -42,4 +42,4 @@ else()
 endif()
 # Alone: software-rendered WebGL takes both cores, and its frame-rate check
 # should not compete with other tests.
-set_tests_properties(web_browser PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+set_tests_properties(web_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

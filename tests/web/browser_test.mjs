@@ -1,23 +1,32 @@
 // The browser view in a real browser: headless Chromium (Debian's
 // /usr/bin/chromium) driven by playwright-core, against web_test_server
-// (a WebView fed by Codman's sequence, logging every sample it publishes).
+// (a WebView fed by Codman's motion, logging every sample it publishes,
+// steered from here through its standard input).
 //
 //   node browser_test.mjs --server PATH --node-modules DIR --chromium PATH --artifacts DIR
 //
 // Checks that the page loads with no error and nothing from outside, the
 // 3D canvas renders (pixels of the frame axes in a screenshot), the page
-// follows the stream at 30 Hz or more, the numbers shown change as the
-// arm moves and match the samples the server logged, the 3D arm points
-// where the sample says, and that the banner says STALE when samples stop,
-// DISCONNECTED when the server dies, and clears when a server is back.
-// Screenshots go to the artifacts folder (paths printed). Missing
-// prerequisites fail the test with what to install; nothing is skipped.
+// receives every sample of the live stream and keeps drawing, the numbers
+// shown change as the arm moves and match the samples the server logged,
+// the next frame after a sample (or a burst of them) shows the newest
+// one, the 3D arm points where the sample says, and that the banner says
+// STALE when samples stop, stays STALE (not DISCONNECTED) while heartbeats
+// come, says DISCONNECTED when the server dies, and clears when a server
+// is back. Nothing here waits a fixed time or samples a moving signal in a
+// time window: the server is paused and stepped to chosen poses, and every
+// wait is for a state of the page (with a deadline that only bounds a
+// failure). Screenshots go to the artifacts folder (paths printed).
+// Missing prerequisites fail the test with what to install; nothing is
+// skipped.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import { createRequire } from 'node:module';
 import os from 'node:os';
 import path from 'node:path';
 import zlib from 'node:zlib';
+
+import { SILENT_AFTER_MS } from '../../apps/web/page/stream.js';
 
 const t0 = Date.now();
 const elapsed = () => `${((Date.now() - t0) / 1000).toFixed(1)} s`;
@@ -133,21 +142,57 @@ function differingPixels(a, b) {
 }
 
 // --- the test server ---------------------------------------------------
+// web_test_server with its URL, its commands (one answer line each, in
+// order: web_test_server.cpp) and its exit.
 function startServer(binary, args) {
-  const child = spawn(binary, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  const child = spawn(binary, args, { stdio: ['pipe', 'pipe', 'pipe'] });
+  child.stdin.on('error', () => {});  // written to after it was killed: nothing to do
   let stderr = '';
   child.stderr.on('data', (d) => { stderr += d; });
-  const url = new Promise((resolve, reject) => {
-    let out = '';
-    const timer = setTimeout(() => reject(new Failure(`web_test_server printed no URL in 10 s (stderr: ${stderr})`)), 10000);
-    child.stdout.on('data', (d) => {
-      out += d;
-      const m = out.match(/serving (http:\/\/\S+)/);
-      if (m) { clearTimeout(timer); resolve(m[1]); }
-    });
-    child.on('exit', (code) => { clearTimeout(timer); reject(new Failure(`web_test_server exited (${code}): ${stderr}`)); });
+  const waiting = [];
+  let exited = null;
+  let resolveUrl;
+  let rejectUrl;
+  const url = new Promise((resolve, reject) => { resolveUrl = resolve; rejectUrl = reject; });
+  url.catch(() => {});
+  const timer = setTimeout(() => rejectUrl(new Failure(`web_test_server printed no URL in 20 s (stderr: ${stderr})`)), 20000);
+  let out = '';
+  child.stdout.on('data', (d) => {
+    out += d;
+    for (let eol = out.indexOf('\n'); eol >= 0; eol = out.indexOf('\n')) {
+      const line = out.slice(0, eol);
+      out = out.slice(eol + 1);
+      const m = line.match(/^web_test_server: serving (http:\/\/\S+)/);
+      if (m) {
+        clearTimeout(timer);
+        resolveUrl(m[1]);
+      } else if (waiting.length) {
+        waiting.shift().resolve(line);
+      } else {
+        console.log(`     web_test_server said, unasked: ${line}`);
+      }
+    }
   });
-  return { child, url };
+  child.on('exit', (code, signal) => {
+    exited = `exited (${code ?? signal}): ${stderr}`;
+    clearTimeout(timer);
+    rejectUrl(new Failure(`web_test_server ${exited}`));
+    while (waiting.length) waiting.shift().reject(new Failure(`web_test_server ${exited}`));
+  });
+  // Sends a command; resolves with its answer {word, t_s, count}.
+  async function command(text) {
+    if (exited) throw new Failure(`web_test_server ${exited}`);
+    const answer = new Promise((resolve, reject) => waiting.push({ resolve, reject }));
+    child.stdin.write(`${text}\n`);
+    let deadline;
+    const line = await Promise.race([answer, new Promise((_, reject) => {
+      deadline = setTimeout(() => reject(new Failure(`web_test_server did not answer '${text.slice(0, 60)}' in 20 s`)), 20000);
+    })]).finally(() => clearTimeout(deadline));
+    const [word, t, count] = line.split(' ');
+    check(!line.startsWith('error') && word !== undefined, `web_test_server: ${line}`);
+    return { word, t_s: Number(t), count: Number(count) };
+  }
+  return { child, url, command };
 }
 
 function readLog(file) {
@@ -160,10 +205,57 @@ function readLog(file) {
   return byTime;
 }
 
-const MIN_FRAME_HZ = 10;
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const MINUS = '\u2212';
 const shownNumber = (text) => (text === '—' ? null : Number(text.replace(MINUS, '-')));
+// Deadlines: how long a wait may take before it counts as a failure (on a
+// loaded machine a state may take seconds to come; it is never slept for).
+const WAIT = { timeout: 30000 };
+const WAIT_POLLING = { timeout: 30000, polling: 50 };
+
+// What the page shows, read in one go (between two frames).
+function readShown() {
+  const text = (id) => document.getElementById(id).textContent;
+  return {
+    plane: text('isb-plane'), elevation: text('isb-elevation'), axial: text('isb-axial'),
+    swing: text('swing'), spin: text('spin'),
+    sample: swingspinView.shown, latest: swingspinView.latest, elbow: swingspinView.elbowPosition(),
+  };
+}
+
+// Once the page has received the sample at t_s (and nothing newer comes:
+// the server is paused), the next frame it draws must show it.
+async function shownAfterNextFrame(page, t_s) {
+  await page.waitForFunction((t) => swingspinView.latest?.t_s === t, t_s, WAIT_POLLING);
+  const frames = await page.evaluate(() => swingspinView.framesRendered);
+  await page.waitForFunction((f) => swingspinView.framesRendered > f, frames, WAIT_POLLING);
+  return page.evaluate(readShown);
+}
+
+// The numbers and the 3D elbow of one reading against the logged sample.
+function checkReading(r, logged) {
+  const s = r.sample;
+  const fromLog = logged.get(s.t_s);
+  check(fromLog !== undefined, `the sample shown (t_s ${s.t_s}) is one the server published`);
+  check(JSON.stringify(fromLog) === JSON.stringify(s) ||
+    JSON.stringify(Object.entries(fromLog).sort()) === JSON.stringify(Object.entries(s).sort()),
+    `the sample shown at t_s ${s.t_s} equals the server's`);
+  const pairs = [
+    ['plane', s.isb.plane_deg], ['elevation', s.isb.elevation_deg], ['axial', s.isb.axial_deg],
+    ['swing', s.swing_spin.swing_deg], ['spin', s.swing_spin.spin_defined ? s.swing_spin.spin_deg : null],
+  ];
+  for (const [name, value] of pairs) {
+    const shown = shownNumber(r[name]);
+    if (value === null) {
+      check(shown === null, `${name} shows a dash when undefined`);
+    } else {
+      check(Math.abs(shown - value) <= 0.05 + 1e-9, `${name} shows ${r[name]} for ${value} (t_s ${s.t_s})`);
+    }
+  }
+  // The 3D arm: the elbow at -(the long axis), one unit from the shoulder.
+  const y = s.humerus_axes_thorax.y;
+  const err = Math.hypot(r.elbow[0] + y[0], r.elbow[1] + y[1], r.elbow[2] + y[2]);
+  check(err < 1e-5, `the 3D elbow is at -y of the sample (off by ${err})`);
+}
 
 async function main() {
   const args = parseArgs(process.argv.slice(2));
@@ -197,6 +289,7 @@ async function main() {
       viewport: { width: 1600, height: 1000 },
     });
     const page = context.pages()[0] ?? await context.newPage();
+    page.setDefaultTimeout(WAIT.timeout);
     const problems = [];
     const foreign = [];
     let serverDown = false;
@@ -221,31 +314,30 @@ async function main() {
       return gl ? (ext ? gl.getParameter(ext.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER)) : 'no WebGL2';
     });
     console.log(`     WebGL renderer: ${renderer}; ${await context.browser()?.version() ?? 'chromium'}`);
-    await page.waitForFunction(() => window.swingspinView?.state === 'live' &&
-      window.swingspinView.samplesReceived >= 30, null, { timeout: 20000 });
-    check(await page.locator('#status-word').textContent() === 'LIVE', 'banner says LIVE');
+    // The state and the banner's word, read together: the banner follows the state.
+    await page.waitForFunction(() => swingspinView.state === 'live' &&
+      document.getElementById('status-word').textContent === 'LIVE' &&
+      swingspinView.samplesReceived >= 30, null, WAIT);
     ok('page loaded, stream connected, banner LIVE');
 
-    // Rates over two seconds.
-    const before = await page.evaluate(() => ({ s: swingspinView.samplesReceived, f: swingspinView.framesRendered, t: performance.now() }));
-    await sleep(2000);
-    const after = await page.evaluate(() => ({ s: swingspinView.samplesReceived, f: swingspinView.framesRendered, t: performance.now(),
-      lag: swingspinView.latest.t_s - swingspinView.shown.t_s }));
+    // The live stream at 60 Hz: every sample the server published between
+    // two readings reached the page (none lost, none twice), and frames go
+    // on being drawn. The rates are measured for the record only: software
+    // WebGL on a shared machine draws what it can.
+    const counters = () => ({ s: swingspinView.samplesReceived, f: swingspinView.framesRendered,
+      t: performance.now(), latest: swingspinView.latest.t_s });
+    const before = await page.evaluate(counters);
+    await page.waitForFunction((b) => swingspinView.samplesReceived >= b.s + 60 &&
+      swingspinView.framesRendered >= b.f + 10, before, WAIT);
+    const after = await page.evaluate(counters);
+    const published = [...readLog(logFile).keys()].filter((t) => t > before.latest && t <= after.latest).length;
+    const received = after.s - before.s;
     const dt = (after.t - before.t) / 1000;
-    const sampleHz = (after.s - before.s) / dt;
-    const frameHz = (after.f - before.f) / dt;
-    console.log(`     samples ${sampleHz.toFixed(1)}/s, frames ${frameHz.toFixed(1)}/s, shown sample ${(after.lag * 1000).toFixed(0)} ms behind the latest`);
-    check(sampleHz >= 30, `the page receives samples at 30 Hz or more (got ${sampleHz.toFixed(1)})`);
-    // Software WebGL on a shared 2-core machine draws what it can; every
-    // frame it draws shows the newest sample (the lag check below). A
-    // hardware-accelerated browser draws at the display's rate.
-    check(frameHz >= MIN_FRAME_HZ, `the page draws at ${MIN_FRAME_HZ} frames/s or more (got ${frameHz.toFixed(1)})`);
-    // Each frame draws the newest sample received: read between frames, the
-    // sample shown is at most about two frames and a sample older.
-    const lagLimit = 2 / frameHz + 1 / sampleHz + 0.02;
-    check(after.lag >= 0 && after.lag <= lagLimit,
-      `the page shows the latest sample (${after.lag.toFixed(3)} s behind; limit ${lagLimit.toFixed(3)} s)`);
-    ok('receives 30 samples/s or more and draws the newest one each frame');
+    console.log(`     samples ${(received / dt).toFixed(1)}/s, frames ${((after.f - before.f) / dt).toFixed(1)}/s ` +
+      `over ${dt.toFixed(2)} s (for the record)`);
+    check(received === published,
+      `the page received every sample published between two readings (${received} received, ${published} published)`);
+    ok(`receives every sample of the live stream (${received} of ${published}) and keeps drawing`);
 
     // The canvas, from a screenshot: drawn, with the three axis colours.
     const shot1 = decodePng(await page.locator('#scene').screenshot());
@@ -256,54 +348,46 @@ async function main() {
     check(census.red > 50 && census.green > 50 && census.blue > 50, 'X, Y and Z axes are drawn in red, green and blue');
     ok('3D canvas rendered with the frame axes');
 
-    // The numbers shown follow the motion and match the stream.
+    // From here the server is paused and publishes the poses asked for.
+    const paused = await server.command('pause');
+    await page.waitForFunction((t) => swingspinView.latest?.t_s === t, paused.t_s, WAIT_POLLING);
+    let cycle = (Math.floor(paused.t_s / 8) + 1) * 8;  // the start of the next Codman cycle
+
+    // The numbers shown follow the motion and match the stream: one pose
+    // from each phase of the cycle (raising, round to the side, lowering,
+    // the spin back), each read in the frame after it arrived.
     const readings = [];
-    for (let i = 0; i < 8; i += 1) {
-      readings.push(await page.evaluate(() => {
-        const text = (id) => document.getElementById(id).textContent;
-        return {
-          plane: text('isb-plane'), elevation: text('isb-elevation'), axial: text('isb-axial'),
-          swing: text('swing'), spin: text('spin'),
-          sample: swingspinView.shown, elbow: swingspinView.elbowPosition(),
-        };
-      }));
-      await sleep(400);
+    for (const phase of [0.6, 1.2, 2.0, 3.0, 4.5, 5.2, 6.5, 7.5]) {
+      const t = cycle + phase;
+      await server.command(`publish ${t}`);
+      const r = await shownAfterNextFrame(page, t);
+      check(r.sample?.t_s === t, `the frame after the sample at t_s ${t} arrived shows it (shows ${r.sample?.t_s})`);
+      readings.push(r);
     }
-    const logged = readLog(logFile);
-    for (const r of readings) {
-      const s = r.sample;
-      const fromLog = logged.get(s.t_s);
-      check(fromLog !== undefined, `the sample shown (t_s ${s.t_s}) is one the server published`);
-      check(JSON.stringify(fromLog) === JSON.stringify(s) ||
-        JSON.stringify(Object.entries(fromLog).sort()) === JSON.stringify(Object.entries(s).sort()),
-        `the sample shown at t_s ${s.t_s} equals the server's`);
-      const pairs = [
-        ['plane', s.isb.plane_deg], ['elevation', s.isb.elevation_deg], ['axial', s.isb.axial_deg],
-        ['swing', s.swing_spin.swing_deg], ['spin', s.swing_spin.spin_defined ? s.swing_spin.spin_deg : null],
-      ];
-      for (const [name, value] of pairs) {
-        const shown = shownNumber(r[name]);
-        if (value === null) {
-          check(shown === null, `${name} shows a dash when undefined`);
-        } else {
-          check(Math.abs(shown - value) <= 0.05 + 1e-9, `${name} shows ${r[name]} for ${value} (t_s ${s.t_s})`);
-        }
-      }
-      // The 3D arm: the elbow at -(the long axis), one unit from the shoulder.
-      const y = s.humerus_axes_thorax.y;
-      const err = Math.hypot(r.elbow[0] + y[0], r.elbow[1] + y[1], r.elbow[2] + y[2]);
-      check(err < 1e-5, `the 3D elbow is at -y of the sample (off by ${err})`);
-    }
+    let logged = readLog(logFile);
+    readings.forEach((r) => checkReading(r, logged));
     const elevations = readings.map((r) => shownNumber(r.elevation));
-    const times = readings.map((r) => r.sample.t_s);
-    check(times.every((t, i) => i === 0 || t > times[i - 1]), 'each reading shows a newer sample');
     const spread = Math.max(...elevations) - Math.min(...elevations);
     console.log(`     elevation shown: ${readings.map((r) => r.elevation).join(', ')}`);
     check(spread > 20, `the elevation shown changes as the arm moves (spread ${spread.toFixed(1)} deg)`);
-    ok(`numbers change with the motion and match the stream (${readings.length} readings against ${logged.size} logged samples)`);
+    ok(`numbers change with the motion and match the stream (${readings.length} poses, each in the next frame)`);
 
-    // After a full Codman cycle the path is on the sphere, and the view moved.
-    await page.waitForFunction(() => swingspinView.shown.t_s > 9, null, { timeout: 15000 });
+    // A burst of samples in one go: the next frame shows the newest.
+    cycle += 8;
+    const burst = Array.from({ length: 20 }, (_, i) => cycle + 0.6 + 0.04 * i);
+    await server.command(`publish ${burst.join(' ')}`);
+    const afterBurst = await shownAfterNextFrame(page, burst[burst.length - 1]);
+    logged = readLog(logFile);
+    check(afterBurst.sample?.t_s === burst[burst.length - 1],
+      `after a burst of ${burst.length} samples the next frame shows the newest (shows t_s ${afterBurst.sample?.t_s})`);
+    checkReading(afterBurst, logged);
+    ok(`after a burst of ${burst.length} samples the next frame draws the newest`);
+
+    // A whole Codman cycle: the path is on the sphere, and the view moved.
+    cycle += 8;
+    const wholeCycle = Array.from({ length: 160 }, (_, i) => cycle + 0.05 * i);
+    await server.command(`publish ${wholeCycle.join(' ')}`);
+    await shownAfterNextFrame(page, wholeCycle[wholeCycle.length - 1]);
     const shot2 = decodePng(await page.locator('#scene').screenshot());
     const census2 = pixelCensus(shot2);
     check(census2.yellow > 200, `the elbow's path is drawn (${census2.yellow} yellow pixels)`);
@@ -313,24 +397,38 @@ async function main() {
     await page.screenshot({ path: livePng, fullPage: true });
     console.log(`     screenshot: ${livePng}`);
 
-    // Samples stop, the server stays up (heartbeats): STALE, not DISCONNECTED.
-    server.child.kill('SIGUSR1');
-    await page.waitForFunction(() => swingspinView.state === 'stale', null, { timeout: 3000 });
-    check((await page.locator('#status-word').textContent()) === 'STALE', 'banner says STALE');
-    await sleep(3500);  // longer than the page's silence limit: heartbeats keep it connected
-    check(await page.evaluate(() => swingspinView.state) === 'stale', 'still STALE, not DISCONNECTED, while heartbeats come');
+    // No more samples (the server stays paused, its heartbeats go on):
+    // STALE, and still STALE, not DISCONNECTED, once the page has gone
+    // longer without a sample than its silence limit.
+    await page.waitForFunction(() => swingspinView.state === 'stale' &&
+      document.getElementById('status-word').textContent === 'STALE', null, WAIT_POLLING);
+    const staleFrom = await page.evaluate(() => ({ changes: swingspinView.stateChanges.length,
+      beats: swingspinView.heartbeats }));
+    // Two more heartbeats, and longer without a sample than the page waits
+    // for any message before it calls the server lost.
+    await page.waitForFunction(({ limit, beats }) => swingspinView.heartbeats >= beats + 2 &&
+      performance.now() - swingspinView.lastSampleAt > limit,
+    { limit: SILENT_AFTER_MS + 1000, beats: staleFrom.beats }, WAIT_POLLING);
+    const stale = await page.evaluate(() => ({ state: swingspinView.state,
+      changes: swingspinView.stateChanges, beats: swingspinView.heartbeats,
+      quiet_ms: performance.now() - swingspinView.lastSampleAt }));
+    const since = stale.changes.slice(staleFrom.changes).map((c) => c.state);
+    check(stale.state === 'stale' && since.length === 0,
+      `still STALE after ${(stale.quiet_ms / 1000).toFixed(1)} s without a sample (states since: ${since.join(', ') || 'none'})`);
+    check(stale.beats >= staleFrom.beats + 2, `heartbeats came meanwhile (${stale.beats - staleFrom.beats})`);
     const stalePng = path.join(args.artifacts, 'browser_view_stale.png');
     await page.screenshot({ path: stalePng, fullPage: true });
-    server.child.kill('SIGUSR1');
-    await page.waitForFunction(() => swingspinView.state === 'live', null, { timeout: 3000 });
-    ok('STALE when samples stop, LIVE again when they resume');
+    await server.command('run');
+    await page.waitForFunction(() => swingspinView.state === 'live', null, WAIT_POLLING);
+    ok(`STALE when samples stop, still STALE while heartbeats come (${stale.beats - staleFrom.beats} in ` +
+      `${(stale.quiet_ms / 1000).toFixed(1)} s), LIVE again when they resume`);
 
     // The server dies: DISCONNECTED.
     const port = new URL(url).port;
     serverDown = true;
     server.child.kill('SIGKILL');
-    await page.waitForFunction(() => swingspinView.state === 'disconnected', null, { timeout: 3000 });
-    check((await page.locator('#status-word').textContent()) === 'DISCONNECTED', 'banner says DISCONNECTED');
+    await page.waitForFunction(() => swingspinView.state === 'disconnected' &&
+      document.getElementById('status-word').textContent === 'DISCONNECTED', null, WAIT_POLLING);
     const downPng = path.join(args.artifacts, 'browser_view_disconnected.png');
     await page.screenshot({ path: downPng, fullPage: true });
     ok('DISCONNECTED when the server is killed');
@@ -342,8 +440,8 @@ async function main() {
     servers.push(server.child);
     await server.url;
     serverDown = false;
-    await page.waitForFunction(() => swingspinView.state === 'live', null, { timeout: 10000 });
-    check((await page.locator('#status-word').textContent()) === 'LIVE', 'banner back to LIVE');
+    await page.waitForFunction(() => swingspinView.state === 'live' &&
+      document.getElementById('status-word').textContent === 'LIVE', null, WAIT_POLLING);
     check(await page.evaluate(() => swingspinView.connections) > connectionsBefore, 'the page opened a new stream');
     ok('reconnects by itself and the banner clears');
 

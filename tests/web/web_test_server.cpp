@@ -5,12 +5,28 @@
 //   web_test_server [--port N] [--rate HZ] [--log FILE]
 //
 // Prints "web_test_server: serving URL" once it listens, then publishes
-// at the rate (default 60 Hz) on the wall clock. Every published sample
-// goes to the log as one JSON line. SIGUSR1 pauses and resumes the
-// samples (the heartbeats go on: the page should say STALE); SIGTERM and
-// SIGINT stop it.
+// the motion at the rate (default 60 Hz) on the wall clock, the motion's
+// time t_s going on with the wall clock. Every sample goes to the log as
+// one JSON line before it is published (a sample a page received is in
+// the log). The test steers it with commands on standard input, one a
+// line, each answered by one line on standard output once it is done:
+//
+//   pause         stop publishing; answers "paused <t_s> <count>", the
+//                 last sample's time and how many were published so far:
+//                 nothing more is published until told
+//   publish T...  while paused: publish the motion at each time T (in
+//                 order, in one go); answers "published <t_s> <count>"
+//   run           publish at the rate again, the motion going on from
+//                 the last sample's time; answers "running <t_s> <count>"
+//
+// A bad command is answered "error: ..." and changes nothing. The end of
+// standard input, SIGTERM and SIGINT stop it.
+#include <poll.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -18,8 +34,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
-#include <thread>
+#include <vector>
 
 #include "swingspin/core/readout.hpp"
 #include "swingspin/web/sample_json.hpp"
@@ -28,15 +45,12 @@
 namespace {
 
 using swingspin::Rotation;
+using Clock = std::chrono::steady_clock;
 
-std::atomic<bool> g_stop{false};
-std::atomic<bool> g_paused{false};
+volatile std::sig_atomic_t g_stop = 0;
 
 extern "C" void on_stop(int) {
-  g_stop = true;
-}
-extern "C" void on_pause(int) {
-  g_paused = !g_paused;
+  g_stop = 1;
 }
 
 constexpr double kPi = 3.14159265358979323846;
@@ -78,6 +92,44 @@ int usage() {
   return 2;
 }
 
+class Producer {
+ public:
+  Producer(swingspin::web::WebView& view, std::ofstream& log) : view_(view), log_(log) {
+    context_.source = "synthetic Codman sequence";
+    pipeline_.set_mounting(swingspin::SensorMounting{});  // the sensor is the humerus
+  }
+
+  void publish(double t_s) {
+    swingspin::ReadoutInput input;
+    input.t_s = t_s;
+    input.q_world_imu = codman(t_s);
+    const swingspin::AnatomicalReadout r = pipeline_.update(input);
+    const nlohmann::json sample = swingspin::web::sample_json(t_s, r, context_);
+    if (log_.is_open()) {
+      log_ << sample.dump() << '\n' << std::flush;
+    }
+    view_.publish(sample);
+    last_t_s_ = t_s;
+    ++count_;
+  }
+
+  [[nodiscard]] double last_t_s() const { return last_t_s_; }
+  [[nodiscard]] long long count() const { return count_; }
+
+ private:
+  swingspin::web::WebView& view_;
+  std::ofstream& log_;
+  swingspin::web::SampleContext context_;
+  swingspin::ReadoutPipeline pipeline_;
+  double last_t_s_ = 0.0;
+  long long count_ = 0;
+};
+
+void answer(const std::string& word, const Producer& p) {
+  std::printf("%s %.17g %lld\n", word.c_str(), p.last_t_s(), p.count());
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,33 +169,101 @@ int main(int argc, char** argv) {
     std::cerr << "web_test_server: " << view.error().message << "\n";
     return 1;
   }
-  std::signal(SIGTERM, on_stop);
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGUSR1, on_pause);
-  std::cout << "web_test_server: serving " << (*view)->url() << std::endl;
+  // No SA_RESTART: a signal ends the poll() below at once.
+  struct sigaction stop_action = {};
+  stop_action.sa_handler = on_stop;
+  sigemptyset(&stop_action.sa_mask);
+  sigaction(SIGTERM, &stop_action, nullptr);
+  sigaction(SIGINT, &stop_action, nullptr);
+  std::printf("web_test_server: serving %s\n", (*view)->url().c_str());
+  std::fflush(stdout);
 
-  swingspin::web::SampleContext context;
-  context.source = "synthetic Codman sequence";
-  swingspin::ReadoutPipeline pipeline;
-  pipeline.set_mounting(swingspin::SensorMounting{});  // the sensor is the humerus
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto period = std::chrono::duration<double>(1.0 / rate_hz);
-  auto next = t0;
-  while (!g_stop) {
-    next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
-    std::this_thread::sleep_until(next);
-    if (g_paused) {
-      continue;
+  Producer producer(**view, log);
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz));
+  bool running = true;
+  // The motion's time while running: run_t_s at run_wall, then the wall clock.
+  double run_t_s = 0.0;
+  Clock::time_point run_wall = Clock::now();
+  Clock::time_point next = run_wall + period;
+  std::string input;
+  bool input_open = true;
+
+  auto execute = [&](const std::string& line) {
+    std::istringstream words(line);
+    std::string command;
+    words >> command;
+    if (command == "pause") {
+      running = false;
+      answer("paused", producer);
+    } else if (command == "run") {
+      running = true;
+      run_t_s = producer.last_t_s();
+      run_wall = Clock::now();
+      next = run_wall + period;
+      answer("running", producer);
+    } else if (command == "publish") {
+      std::vector<double> times;
+      std::string word;
+      while (words >> word) {
+        char* end = nullptr;
+        const double t = std::strtod(word.c_str(), &end);
+        if (end == word.c_str() || *end != '\0' || !std::isfinite(t)) {
+          std::printf("error: publish: '%s' is not a time in seconds\n", word.c_str());
+          std::fflush(stdout);
+          return;
+        }
+        times.push_back(t);
+      }
+      if (running) {
+        std::printf("error: publish: pause first\n");
+      } else if (times.empty()) {
+        std::printf("error: publish: no time given\n");
+      } else {
+        for (const double t : times) {
+          producer.publish(t);
+        }
+        answer("published", producer);
+        return;
+      }
+      std::fflush(stdout);
+    } else if (!command.empty()) {
+      std::printf("error: unknown command '%s' (pause, run, publish T...)\n", command.c_str());
+      std::fflush(stdout);
     }
-    const double t_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    swingspin::ReadoutInput input;
-    input.t_s = t_s;
-    input.q_world_imu = codman(t_s);
-    const swingspin::AnatomicalReadout r = pipeline.update(input);
-    const nlohmann::json sample = swingspin::web::sample_json(t_s, r, context);
-    (*view)->publish(sample);
-    if (log) {
-      log << sample.dump() << '\n' << std::flush;
+  };
+
+  while (g_stop == 0 && input_open) {
+    int timeout_ms = -1;
+    if (running) {
+      const auto wait = std::chrono::ceil<std::chrono::milliseconds>(next - Clock::now());
+      timeout_ms = static_cast<int>(std::max<std::chrono::milliseconds::rep>(0, wait.count()));
+    }
+    pollfd in{STDIN_FILENO, POLLIN, 0};
+    const int ready = ::poll(&in, 1, timeout_ms);
+    if (ready < 0 && errno != EINTR) {
+      break;
+    }
+    if (ready > 0) {
+      char buf[4096];
+      const ssize_t n = ::read(STDIN_FILENO, buf, sizeof buf);
+      if (n <= 0) {
+        input_open = false;  // the test has gone: stop
+      } else {
+        input.append(buf, static_cast<std::size_t>(n));
+        for (std::size_t eol = input.find('\n'); eol != std::string::npos; eol = input.find('\n')) {
+          execute(input.substr(0, eol));
+          input.erase(0, eol + 1);
+        }
+      }
+    }
+    if (running && Clock::now() >= next) {
+      const double t_s = run_t_s + std::chrono::duration<double>(Clock::now() - run_wall).count();
+      producer.publish(t_s);
+      next += period;
+      if (next < Clock::now()) {
+        next = Clock::now() + period;  // fell behind (a loaded machine): no burst to catch up
+      }
     }
   }
   (*view)->stop();

@@ -26,11 +26,13 @@ const statusWord = document.getElementById('status-word');
 const statusDetail = document.getElementById('status-detail');
 const overlay = document.getElementById('view-overlay');
 let shownState = null;
+const stateChanges = [];  // every state shown, with the page's time
 
 function showStatus() {
   const { state, detail } = stream.poll();
   if (state !== shownState) {
     shownState = state;
+    stateChanges.push({ state, at: performance.now() });
     statusBox.dataset.state = state;
     statusWord.textContent = STATUS_WORDS[state];
     overlay.dataset.state = state;
@@ -71,6 +73,9 @@ window.swingspinView = {
   get connections() { return stream.connections; },
   get framesRendered() { return scene.framesRendered; },
   get state() { return shownState; },
+  get stateChanges() { return stateChanges.slice(); },
+  get lastSampleAt() { return stream.lastSampleAt; },
+  get heartbeats() { return stream.heartbeats; },
   elbowPosition: () => scene.elbowPosition(),
 };
 

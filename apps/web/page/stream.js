@@ -40,6 +40,7 @@ export class SampleStream {
     this.samplesReceived = 0;
     this.rejected = 0;            // samples of another schema, or not JSON
     this.connections = 0;
+    this.heartbeats = 0;
     this.closedAt = null;
     this.arrivals = [];           // arrival times of the last second's samples
   }
@@ -66,6 +67,7 @@ export class SampleStream {
     };
     source.addEventListener('heartbeat', () => {
       if (source !== this.source) return;
+      this.heartbeats += 1;
       this.lastMessageAt = this.now();
     });
   }
