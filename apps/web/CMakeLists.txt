@@ -82,6 +82,7 @@ add_custom_command(
 add_library(swingspin_web STATIC
   src/assets.cpp
   src/event_stream.cpp
+  src/http_connections.cpp
   src/listen_address.cpp
   src/sample_json.cpp
   src/web_view.cpp

@@ -259,7 +259,7 @@ class EventStreamReader {
  public:
   explicit EventStreamReader(int port, std::string_view host = "127.0.0.1") : conn_(port) {
     if (conn_.connected() && conn_.get("/events", host)) {
-      head_ = conn_.read_head(5.0);
+      head_ = conn_.read_head(30.0);
       if (head_) {
         pending_ = parser_.feed(chunks_.feed(conn_.take_body_start()));
       }

@@ -3,7 +3,9 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <mutex>
 #include <string_view>
 #include <thread>
@@ -19,6 +21,8 @@
 // whose `_res` macro breaks Eigen's parameters of that name.
 #include <httplib.h>
 
+#include "http_connections.hpp"
+
 namespace swingspin::web {
 namespace {
 
@@ -26,9 +30,13 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
 constexpr std::chrono::milliseconds kReconnectDelay{1000};
-// Workers beyond the open pages: a page load fetches its files over a few
-// keep-alive connections at once.
-constexpr std::size_t kSpareWorkers = 8;
+// Connections beyond the open pages' streams: a page load fetches its
+// files over a few keep-alive connections at once (a browser opens up to 6).
+constexpr std::size_t kMinSpareConnections = 8;
+// An event stream's kernel send buffer: a page that stops reading fills it
+// (and the client's receive window) within seconds at 60 samples a second,
+// and is dropped the write timeout after.
+constexpr int kStreamSendBuffer = 32 * 1024;
 constexpr std::string_view kText = "text/plain; charset=utf-8";
 // Everything the page loads comes from this server (it works offline, and
 // a stray external URL shows up as a blocked load in the browser test).
@@ -63,6 +71,19 @@ void text_response(httplib::Response& res, int status, const std::string& text) 
   res.set_content(text + "\n", std::string(kText));
 }
 
+// A refusal ends the connection: the client gets no second try on it, and
+// the connection's thread is free at once.
+void refusal(httplib::Response& res, int status, const std::string& text) {
+  text_response(res, status, text);
+  res.set_header("Connection", "close");
+}
+
+detail::ConnectionLimits connection_limits(const WebViewOptions& options) {
+  detail::ConnectionLimits limits;
+  limits.max_connections = options.max_connections;
+  return limits;
+}
+
 }  // namespace
 
 struct WebView::Impl {
@@ -71,7 +92,7 @@ struct WebView::Impl {
   int port = 0;
   Clock::time_point started = Clock::now();
   Clock::duration heartbeat_period{};
-  httplib::Server server;
+  std::unique_ptr<detail::HttpConnections> server;
   std::thread listener;
 
   mutable std::mutex mutex;  // viewers, latest, stopping and the counters
@@ -97,48 +118,67 @@ struct WebView::Impl {
 };
 
 void WebView::Impl::configure() {
-  const std::size_t workers = options.max_viewers + kSpareWorkers;
-  server.new_task_queue = [workers] { return new httplib::ThreadPool(workers); };
-  server.set_tcp_nodelay(true);  // a sample is a small write: send it now
+  server = std::make_unique<detail::HttpConnections>(connection_limits(options));
+  httplib::Server& http = *server;
+  http.set_tcp_nodelay(true);  // a sample is a small write: send it now
   // SO_REUSEADDR only (a restart may bind while old connections linger in
   // TIME_WAIT). cpp-httplib's default adds SO_REUSEPORT, with which a
   // second program would share the port silently instead of failing.
-  server.set_socket_options([](socket_t sock) {
+  http.set_socket_options([](socket_t sock) {
     const int yes = 1;
     ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
   });
-  // Idle keep-alive connections hold a worker; a short timeout lets stop()
-  // return within about a second.
-  server.set_keep_alive_timeout(1);
-  server.set_read_timeout(5);
-  // A viewer that takes no data for this long is dropped (its queue was
-  // dropping samples meanwhile; publish() never waited for it).
-  server.set_write_timeout(2);
-  server.set_payload_max_length(4096);
+  // The socket timeouts cpp-httplib sets on each connection, behind the
+  // deadlines of http_connections.hpp (which never block on the socket).
+  http.set_read_timeout(2);
+  http.set_write_timeout(2);
+  http.set_payload_max_length(4096);
 
-  server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+  http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     if (req.method != "GET" && req.method != "HEAD") {
-      text_response(res, 405,
-                    "the swingspin browser view is read-only: it answers GET and HEAD only");
-      res.set_header("Allow", "GET, HEAD");
-      res.set_header("Connection", "close");  // any request body is left unread
+      refusal(res, 405, "the swingspin browser view is read-only: it answers GET and HEAD only");
+      res.set_header("Allow", "GET, HEAD");  // any request body is left unread
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // RFC 9112 section 3.2: an HTTP/1.1 request has exactly one Host (a
+    // 400 otherwise); without one it could not be told from a page
+    // elsewhere whose name was rebound to this computer.
+    const std::size_t hosts = req.get_header_value_count("Host");
+    if (hosts > 1 || (hosts == 0 && req.version != "HTTP/1.0")) {
+      refusal(res, 400,
+              "the swingspin browser view answers requests with one Host header, such as " +
+                  local_url(where.address, port) + " sends");
       return httplib::Server::HandlerResponse::Handled;
     }
     if (where.loopback && !is_loopback_host_header(req.get_header_value("Host"))) {
-      text_response(res, 403,
-                    "the swingspin browser view on this computer answers only to " +
-                        local_url(where.address, port));
+      refusal(res, 403,
+              "the swingspin browser view on this computer answers only to " +
+                  local_url(where.address, port));
       return httplib::Server::HandlerResponse::Handled;
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  server.Get("/events",
-             [this](const httplib::Request&, httplib::Response& res) { serve_events(res); });
-  server.Get("/status",
-             [this](const httplib::Request&, httplib::Response& res) { serve_status(res); });
-  server.Get("/.*", [this](const httplib::Request& req, httplib::Response& res) {
-    serve_asset(req, res);
+  // Every error answer closes its connection (a request cpp-httplib could
+  // not read leaves the rest of the connection unreadable too); a
+  // response that closes says only that (no Keep-Alive beside it), and
+  // the connection ends once it is written.
+  http.set_post_routing_handler([](const httplib::Request&, httplib::Response& res) {
+    if (res.status >= 400) {
+      res.set_header("Connection", "close");
+    }
+    if (res.get_header_value("Connection") == "close") {
+      res.headers.erase("Keep-Alive");
+      if (detail::ConnectionStream* connection = detail::HttpConnections::current()) {
+        connection->close_after_response();
+      }
+    }
   });
+  http.Get("/events",
+           [this](const httplib::Request&, httplib::Response& res) { serve_events(res); });
+  http.Get("/status",
+           [this](const httplib::Request&, httplib::Response& res) { serve_status(res); });
+  http.Get("/.*",
+           [this](const httplib::Request& req, httplib::Response& res) { serve_asset(req, res); });
 }
 
 void WebView::Impl::serve_asset(const httplib::Request& req, httplib::Response& res) const {
@@ -180,13 +220,13 @@ void WebView::Impl::serve_events(httplib::Response& res) {
   {
     const std::lock_guard lock(mutex);
     if (stopping) {
-      text_response(res, 503, "the swingspin browser view is shutting down");
+      refusal(res, 503, "the swingspin browser view is shutting down");
       return;
     }
     if (viewers.size() >= options.max_viewers) {
-      text_response(res, 503,
-                    "too many pages are showing the swingspin browser view (" +
-                        std::to_string(options.max_viewers) + "); close one and reload");
+      refusal(res, 503,
+              "too many pages are showing the swingspin browser view (" +
+                  std::to_string(options.max_viewers) + "); close one and reload");
       res.set_header("Retry-After", "2");
       return;
     }
@@ -195,6 +235,10 @@ void WebView::Impl::serve_events(httplib::Response& res) {
     if (latest) {
       viewer->queue.push(latest);  // the pose now, before the next sample
     }
+  }
+  if (detail::ConnectionStream* connection = detail::HttpConnections::current()) {
+    connection->stream_response();
+    connection->limit_send_buffer(kStreamSendBuffer);
   }
   common_headers(res);
   res.set_header("Cache-Control", "no-store");
@@ -269,6 +313,10 @@ WebViewStats WebView::Impl::stats() const {
   for (const auto& v : viewers) {
     s.dropped += v->queue.dropped();
   }
+  const detail::ConnectionCounts c = server->counts();
+  s.open_connections = c.open;
+  s.refused_connections = c.refused;
+  s.timed_out_connections = c.timed_out;
   return s;
 }
 
@@ -285,7 +333,7 @@ void WebView::Impl::stop() {
       v->queue.close();
     }
   }
-  server.stop();
+  server->stop_all();
   if (listener.joinable()) {
     listener.join();
   }
@@ -300,6 +348,13 @@ Result<std::unique_ptr<WebView>> WebView::start(const WebViewOptions& options) {
     return Error{ErrorCode::out_of_range,
                  "the browser view needs room for at least one page and one sample per page"};
   }
+  if (options.max_connections < options.max_viewers + kMinSpareConnections) {
+    return Error{ErrorCode::out_of_range,
+                 "the browser view needs at least " + std::to_string(kMinSpareConnections) +
+                     " connections beyond its " + std::to_string(options.max_viewers) +
+                     " pages' streams (max_connections " + std::to_string(options.max_connections) +
+                     ")"};
+  }
   if (!(options.heartbeat_period_s >= 0.05 && options.heartbeat_period_s <= 60.0)) {
     return Error{ErrorCode::out_of_range,
                  "the browser view's heartbeat period must be between 0.05 and 60 s"};
@@ -313,28 +368,31 @@ Result<std::unique_ptr<WebView>> WebView::start(const WebViewOptions& options) {
 
   const std::string shown = local_url(options.address, options.port);
   if (options.port == 0) {
-    impl->port = impl->server.bind_to_any_port(options.address);
+    impl->port = impl->server->bind_to_any_port(options.address);
     if (impl->port <= 0) {
       return Error{ErrorCode::io, "cannot listen on " + options.address +
                                       " (any port): is it an address of this computer?"};
     }
   } else {
-    if (!impl->server.bind_to_port(options.address, options.port)) {
+    if (!impl->server->bind_to_port(options.address, options.port)) {
       return Error{ErrorCode::io, "cannot listen on " + shown +
                                       ": the port is in use or the address is not this "
                                       "computer's (try port 0 for any free port)"};
     }
     impl->port = options.port;
   }
+  if (!impl->server->raise_backlog()) {
+    return Error{ErrorCode::io, "cannot listen on " + shown + ": " + std::strerror(errno)};
+  }
   Impl& running = *impl;
-  impl->listener = std::thread([&running] { running.server.listen_after_bind(); });
+  impl->listener = std::thread([&running] { running.server->listen_after_bind(); });
   // stop() is a no-op until the accept loop runs: wait for it, so that a
   // stop right after start cannot leave the listener running.
   const Clock::time_point deadline = Clock::now() + std::chrono::seconds(5);
-  while (!impl->server.is_running() && Clock::now() < deadline) {
+  while (!impl->server->is_running() && Clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
-  if (!impl->server.is_running()) {
+  if (!impl->server->is_running()) {
     impl->stop();
     return Error{ErrorCode::io, "the browser view's server did not start on " + shown};
   }

@@ -18,8 +18,18 @@
 // only with allow_remote (listen_address.hpp). On the loopback interface
 // it answers only requests whose Host names the loopback (DNS rebinding).
 //
+// No client can hold it up for the others (apps/web/src/http_connections.hpp):
+// each connection gets a thread at once, up to max_connections (beyond
+// them a connection is answered 503 at once and closed: nothing queues);
+// a connection may wait 2 s for each request, a request must arrive within
+// 2 s of its first byte (64 KiB at most), every write must make progress
+// within 2 s and a response other than the event stream end within 30 s;
+// a connection serves 100 requests at most; refusals (400, 403, 405, 503)
+// close their connection. An HTTP/1.1 request without exactly one Host
+// header is refused (400, RFC 9112 section 3.2).
+//
 // Threading: start() runs the server on its own threads (one listener,
-// a pool of max_viewers + 8 workers; each open page holds one worker).
+// one per open connection; each open page's stream holds one).
 // publish() may be called from any thread, concurrently with everything;
 // it serialises the sample once, takes a lock only to hand the message to
 // each viewer's bounded queue (event_stream.hpp), and never waits for a
@@ -49,23 +59,29 @@ struct WebViewOptions {
   std::size_t max_viewers = 16;
   /// Samples held per viewer before its oldest are dropped.
   std::size_t queue_capacity = 256;
+  /// Connections served at once, streams included; at least max_viewers
+  /// + 8 (a page load opens a few). One more is answered 503 at once.
+  std::size_t max_connections = 64;
   double heartbeat_period_s = 1.0;
 };
 
 struct WebViewStats {
-  std::size_t viewers = 0;        ///< pages connected to /events now
-  std::uint64_t published = 0;    ///< publish() calls
-  std::uint64_t dropped = 0;      ///< samples dropped for slow viewers, all viewers
-  std::uint64_t connections = 0;  ///< /events connections accepted since start
+  std::size_t viewers = 0;                  ///< pages connected to /events now
+  std::uint64_t published = 0;              ///< publish() calls
+  std::uint64_t dropped = 0;                ///< samples dropped for slow viewers, all viewers
+  std::uint64_t connections = 0;            ///< /events connections accepted since start
+  std::size_t open_connections = 0;         ///< HTTP connections being served now
+  std::uint64_t refused_connections = 0;    ///< answered 503 at once: max_connections open
+  std::uint64_t timed_out_connections = 0;  ///< closed for a time limit (idle, slow, stalled)
 };
 
 class WebView {
  public:
   /// Checks the options, binds and starts serving. Errors: out_of_range
   /// (a port outside [0, 65535], a non-loopback address without
-  /// allow_remote, a zero queue or viewer count, a heartbeat period
-  /// outside [0.05, 60] s), io (the address cannot be bound: in use, not
-  /// this computer's).
+  /// allow_remote, a zero queue or viewer count, max_connections below
+  /// max_viewers + 8, a heartbeat period outside [0.05, 60] s), io (the address cannot be bound: in
+  /// use, not this computer's).
   static Result<std::unique_ptr<WebView>> start(const WebViewOptions& options);
 
   WebView(const WebView&) = delete;
