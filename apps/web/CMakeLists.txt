@@ -26,6 +26,7 @@ set(SWINGSPIN_WEB_ASSETS
   "/stream.js|${SWINGSPIN_WEB_PAGE_DIR}/stream.js"
   "/scene.js|${SWINGSPIN_WEB_PAGE_DIR}/scene.js"
   "/plots.js|${SWINGSPIN_WEB_PAGE_DIR}/plots.js"
+  "/axes.js|${SWINGSPIN_WEB_PAGE_DIR}/axes.js"
   "/history.js|${SWINGSPIN_WEB_PAGE_DIR}/history.js"
   "/panel.js|${SWINGSPIN_WEB_PAGE_DIR}/panel.js"
   "/favicon.svg|${SWINGSPIN_WEB_PAGE_DIR}/favicon.svg"

@@ -10,10 +10,12 @@
 // receives every sample of the live stream and keeps drawing, the numbers
 // shown change as the arm moves and match the samples the server logged,
 // the next frame after a sample (or a burst of them) shows the newest
-// one, the 3D arm points where the sample says, and that the banner says
-// STALE when samples stop, stays STALE (not DISCONNECTED) while heartbeats
-// come, says DISCONNECTED when the server dies, and clears when a server
-// is back. Nothing here waits a fixed time or samples a moving signal in a
+// one, the 3D arm points where the sample says, the elbow's path takes
+// every sample (not one a frame), the plots' y ticks are at -90, 0, 90
+// and 180 deg, no text label in the 3D view is cut off, and that the
+// banner says STALE when samples stop, stays STALE (not DISCONNECTED)
+// while heartbeats come, says DISCONNECTED when the server dies, and
+// clears when a server is back. Nothing here waits a fixed time or samples a moving signal in a
 // time window: the server is paused and stepped to chosen poses, and every
 // wait is for a state of the page (with a deadline that only bounds a
 // failure). Screenshots go to the artifacts folder (paths printed).
@@ -347,6 +349,9 @@ async function main() {
     check(census.drawn > 0.03 * census.total, '3D canvas is not blank');
     check(census.red > 50 && census.green > 50 && census.blue > 50, 'X, Y and Z axes are drawn in red, green and blue');
     ok('3D canvas rendered with the frame axes');
+    const livePng = path.join(args.artifacts, 'browser_view.png');
+    await page.screenshot({ path: livePng, fullPage: true });
+    console.log(`     screenshot: ${livePng}`);
 
     // From here the server is paused and publishes the poses asked for.
     const paused = await server.command('pause');
@@ -372,16 +377,31 @@ async function main() {
     check(spread > 20, `the elevation shown changes as the arm moves (spread ${spread.toFixed(1)} deg)`);
     ok(`numbers change with the motion and match the stream (${readings.length} poses, each in the next frame)`);
 
-    // A burst of samples in one go: the next frame shows the newest.
+    // A burst of samples in one go (they arrive within a frame or two):
+    // the next frame shows the newest, and the elbow's path has a point
+    // for every one of them, where each sample puts the elbow. (The path
+    // keeps a point every 0.5 deg; these are 2 to 3 deg apart, during the
+    // forward swing.)
     cycle += 8;
     const burst = Array.from({ length: 20 }, (_, i) => cycle + 0.6 + 0.04 * i);
+    const pathBefore = await page.evaluate(() => swingspinView.pathPoints().length);
     await server.command(`publish ${burst.join(' ')}`);
     const afterBurst = await shownAfterNextFrame(page, burst[burst.length - 1]);
     logged = readLog(logFile);
     check(afterBurst.sample?.t_s === burst[burst.length - 1],
       `after a burst of ${burst.length} samples the next frame shows the newest (shows t_s ${afterBurst.sample?.t_s})`);
     checkReading(afterBurst, logged);
-    ok(`after a burst of ${burst.length} samples the next frame draws the newest`);
+    const trail = await page.evaluate(() => swingspinView.pathPoints());
+    const added = trail.slice(pathBefore);
+    check(added.length === burst.length,
+      `the elbow's path took every sample of the burst (${added.length} points for ${burst.length} samples)`);
+    burst.forEach((t, i) => {
+      const y = logged.get(t).humerus_axes_thorax.y;
+      const p = added[i];
+      const err = Math.hypot(p[0] + y[0], p[1] + y[1], p[2] + y[2]);
+      check(err < 1e-5, `path point ${i} of the burst is the elbow of the sample at t_s ${t} (off by ${err})`);
+    });
+    ok(`after a burst of ${burst.length} samples the next frame draws the newest, and the path has them all`);
 
     // A whole Codman cycle: the path is on the sphere, and the view moved.
     cycle += 8;
@@ -393,9 +413,47 @@ async function main() {
     check(census2.yellow > 200, `the elbow's path is drawn (${census2.yellow} yellow pixels)`);
     check(differingPixels(shot1, shot2) > 500, 'the 3D view changed as the arm moved');
     ok('the path of the elbow is drawn on the sphere');
-    const livePng = path.join(args.artifacts, 'browser_view.png');
-    await page.screenshot({ path: livePng, fullPage: true });
-    console.log(`     screenshot: ${livePng}`);
+
+    // The plots' y axes: ticks at the angles that matter, and only there.
+    const ticks = await page.evaluate(() => swingspinView.yTicks());
+    console.log(`     y ticks: ISB ${JSON.stringify(ticks[0])}, swing and spin ${JSON.stringify(ticks[1])}`);
+    for (const [i, name] of [[0, 'ISB angles'], [1, 'swing and spin']]) {
+      check([-90, 0, 90, 180].every((v) => ticks[i].includes(v)) && ticks[i].every((v) => v % 90 === 0),
+        `the ${name} plot has its y ticks at -90, 0, 90 and 180 deg, multiples of 90 only (${JSON.stringify(ticks[i])})`);
+    }
+    ok('the plots have y ticks at -90, 0, 90 and 180 deg');
+
+    // Every text label in the 3D view whole: no ink at its canvas's edges
+    // (a cut letter reaches them), and drawn at the canvas's proportions.
+    const labels = await page.evaluate(() => swingspinView.labels().map(({ text, canvas, scale }) => {
+      const { data, width, height } = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height);
+      let edgeInk = 0;
+      let ink = 0;
+      let left = width;
+      let right = -1;
+      for (let y = 0; y < height; y += 1) {
+        for (let x = 0; x < width; x += 1) {
+          if (data[(y * width + x) * 4 + 3] === 0) continue;
+          ink += 1;
+          left = Math.min(left, x);
+          right = Math.max(right, x);
+          if (x < 2 || y < 2 || x >= width - 2 || y >= height - 2) edgeInk += 1;
+        }
+      }
+      return { text, width, height, ink, edgeInk, inkWidth: right - left + 1, aspect: scale[0] / scale[1] };
+    }));
+    check(labels.some((l) => l.text === 'down'), `the view has its "down" label (${labels.map((l) => l.text).join(' ')})`);
+    for (const l of labels) {
+      check(l.ink > 0 && l.edgeInk === 0,
+        `the label "${l.text}" is whole: ${l.edgeInk} of its ${l.ink} drawn pixels at the edges of its ${l.width}x${l.height} canvas`);
+      check(Math.abs(l.aspect - l.width / l.height) < 1e-6,
+        `the label "${l.text}" is drawn at its canvas's proportions (${l.aspect.toFixed(3)} for ${l.width}x${l.height})`);
+    }
+    const down = labels.find((l) => l.text === 'down');
+    ok(`every label whole (${labels.length}; "down" ${down.inkWidth} px wide on a ${down.width} px canvas)`);
+    const cyclePng = path.join(args.artifacts, 'browser_view_cycle.png');
+    await page.screenshot({ path: cyclePng, fullPage: true });
+    console.log(`     screenshot after a whole cycle: ${cyclePng}`);
 
     // No more samples (the server stays paused, its heartbeats go on):
     // STALE, and still STALE, not DISCONNECTED, once the page has gone

@@ -1,9 +1,10 @@
 // The page's logic without a browser (node --test): the stream's states
 // (LIVE, STALE, DISCONNECTED) on a fake clock and a fake EventSource, the
-// plotted history, and the number format.
+// plotted history, the plots' angle axes, and the number format.
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 
+import { DEFAULT_RANGE_DEG, angleRange, angleTicks } from '../../apps/web/page/axes.js';
 import { formatDeg } from '../../apps/web/page/panel.js';
 import { GAP_S, History, WINDOW_S } from '../../apps/web/page/history.js';
 import {
@@ -189,4 +190,19 @@ test('numbers: one decimal, a real minus, no negative zero, a dash for nothing',
   assert.equal(formatDeg(undefined), '—');
   assert.equal(formatDeg(NaN), '—');
   assert.equal(formatDeg(0.70710678, 3), '0.707');
+});
+
+test('plot axes: ticks at -90, 0, 90 and 180 deg, the range widened by quarter turns', () => {
+  assert.deepEqual(DEFAULT_RANGE_DEG, [-90, 180]);
+  assert.deepEqual(angleRange(undefined, undefined), [-90, 180]);
+  assert.deepEqual(angleRange(0, 90), [-90, 180]);
+  assert.deepEqual(angleTicks(...angleRange(0, 90)), [-90, 0, 90, 180]);
+  // Data beyond the default: whole quarter turns more, still ticked at 90s.
+  assert.deepEqual(angleRange(-170, 175), [-180, 180]);
+  assert.deepEqual(angleTicks(-180, 180), [-180, -90, 0, 90, 180]);
+  assert.deepEqual(angleRange(-90.0001, 180.0001), [-180, 270]);
+  // A range that is not whole quarter turns (uPlot may hand one over): the
+  // multiples of 90 inside it, never -0.
+  assert.deepEqual(angleTicks(-45, 100), [0, 90]);
+  assert.ok(angleTicks(-45, 100).every((v) => !Object.is(v, -0)));
 });

@@ -17,6 +17,7 @@ let pending = null;  // the newest sample not yet drawn
 const stream = new SampleStream({
   onSample(sample) {
     pending = sample;
+    scene.addToPath(sample);
     plots.add(sample);
   },
 });
@@ -77,6 +78,10 @@ window.swingspinView = {
   get lastSampleAt() { return stream.lastSampleAt; },
   get heartbeats() { return stream.heartbeats; },
   elbowPosition: () => scene.elbowPosition(),
+  pathPoints: () => scene.pathPoints(),
+  labels: () => scene.labels.map((l) => ({ text: l.text, canvas: l.canvas,
+    scale: [l.sprite.scale.x, l.sprite.scale.y] })),
+  yTicks: () => plots.yTicks(),
 };
 
 stream.open();

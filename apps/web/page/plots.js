@@ -1,30 +1,24 @@
 // Plots of the last WINDOW_S seconds (uPlot): the ISB angles, and swing and
 // spin from hanging, against the samples' own time t_s.
 import uPlot from 'uplot';
+import { angleRange, angleTicks } from './axes.js';
 import { History, WINDOW_S } from './history.js';
 
 const AXIS = { stroke: '#cbd5e1', grid: { stroke: '#334155', width: 1 }, ticks: { stroke: '#475569' },
   font: '16px system-ui, sans-serif', labelFont: '16px system-ui, sans-serif' };
 
-function angleRange(lo, hi) {
-  return (u, min, max) => {
-    const a = Math.min(lo, Number.isFinite(min) ? min : lo);
-    const b = Math.max(hi, Number.isFinite(max) ? max : hi);
-    return [Math.floor(a / 30) * 30, Math.ceil(b / 30) * 30];
-  };
-}
-
-function makePlot(target, series, yRange) {
+function makePlot(target, series) {
   const size = () => ({ width: Math.max(200, target.clientWidth), height: Math.max(160, target.clientHeight - 40) });
   const opts = {
     ...size(),
     scales: {
       x: { time: false, range: (u, min, max) => [max - WINDOW_S, max] },
-      y: { range: yRange },
+      y: { range: (u, min, max) => angleRange(min, max) },
     },
     axes: [
       { ...AXIS, label: 't (s)', values: (u, ticks) => ticks.map((v) => v.toFixed(0)) },
-      { ...AXIS, label: 'deg', size: 60 },
+      { ...AXIS, label: 'deg', size: 60, splits: (u, axis, min, max) => angleTicks(min, max),
+        values: (u, ticks) => ticks.map((v) => v.toFixed(0)) },
     ],
     series: [{ label: 't (s)', value: (u, v) => (v === null ? '—' : v.toFixed(2)) },
       ...series.map((s) => ({ label: s.label, stroke: s.color, width: 3, spanGaps: false,
@@ -45,11 +39,11 @@ export class Plots {
       { label: 'plane of elevation', color: '#c084fc' },
       { label: 'elevation', color: '#facc15' },
       { label: 'axial rotation', color: '#22d3ee' },
-    ], angleRange(-30, 120));
+    ]);
     this.swingSpinPlot = makePlot(swingSpinTarget, [
       { label: 'swing', color: '#fb923c' },
       { label: 'spin', color: '#f472b6' },
-    ], angleRange(-30, 120));
+    ]);
     this.dirty = false;
   }
 
@@ -59,6 +53,11 @@ export class Plots {
     this.isb.push(sample.t_s, [isb.plane_deg, isb.elevation_deg, isb.axial_deg]);
     this.swingSpin.push(sample.t_s, [ss.swing_deg, ss.spin_defined === false ? null : ss.spin_deg]);
     this.dirty = true;
+  }
+
+  // The y axes' ticks as drawn (uPlot's own record of them), per plot.
+  yTicks() {
+    return [this.isbPlot, this.swingSpinPlot].map((p) => (p.axes[1]._splits ?? []).slice());
   }
 
   draw() {

@@ -27,25 +27,41 @@ export function threeQuaternion(wxyz) {
   return new THREE.Quaternion(wxyz[1], wxyz[2], wxyz[3], wxyz[0]);
 }
 
-function textSprite(text, color, scale) {
-  const size = 128;
+// A label as a sprite whose canvas is as wide as its text (with room for
+// the dark outline), so that no letter is cut off ("down" once showed as
+// "ow"). `scale` sets the size of the letters (their em is 0.75 scale
+// in scene units); the sprite is as wide as the text needs. Every label
+// made is added to `made`.
+const LABEL_FONT_PX = 96;
+const LABEL_OUTLINE_PX = 10;
+function textSprite(text, color, scale, made) {
   const canvas = document.createElement('canvas');
-  canvas.width = size;
-  canvas.height = size;
   const ctx = canvas.getContext('2d');
-  ctx.font = 'bold 96px system-ui, sans-serif';
+  const font = `bold ${LABEL_FONT_PX}px system-ui, sans-serif`;
+  ctx.font = font;
+  const m = ctx.measureText(text);
+  // The ink can reach past the advance width (a bold or slanted glyph):
+  // the wider of the two, and the outline on both sides, and a margin.
+  const ink = Math.max(m.width, (m.actualBoundingBoxLeft ?? 0) + (m.actualBoundingBoxRight ?? m.width));
+  const margin = LABEL_OUTLINE_PX + 8;
+  canvas.width = Math.ceil(ink) + 2 * margin;
+  canvas.height = Math.ceil(LABEL_FONT_PX * 1.25) + 2 * margin;
+  ctx.font = font;  // resizing the canvas resets its state
   ctx.textAlign = 'center';
   ctx.textBaseline = 'middle';
-  ctx.lineWidth = 10;
+  ctx.lineWidth = LABEL_OUTLINE_PX;
+  ctx.lineJoin = 'round';
   ctx.strokeStyle = '#020617';
-  ctx.strokeText(text, size / 2, size / 2);
+  ctx.strokeText(text, canvas.width / 2, canvas.height / 2);
   ctx.fillStyle = `#${color.toString(16).padStart(6, '0')}`;
-  ctx.fillText(text, size / 2, size / 2);
+  ctx.fillText(text, canvas.width / 2, canvas.height / 2);
   const texture = new THREE.CanvasTexture(canvas);
   texture.colorSpace = THREE.SRGBColorSpace;
   const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: texture, depthTest: false }));
-  sprite.scale.setScalar(scale);
+  const height = 0.75 * scale * (canvas.height / LABEL_FONT_PX);
+  sprite.scale.set(height * (canvas.width / canvas.height), height, 1);
   sprite.renderOrder = 10;
+  made?.push({ text, canvas, sprite });
   return sprite;
 }
 
@@ -62,13 +78,13 @@ function arrow(direction, length, radius, color) {
   return group;
 }
 
-function axes(length, radius, names, labelScale) {
+function axes(length, radius, names, labelScale, labels) {
   const group = new THREE.Group();
   const dirs = [new THREE.Vector3(1, 0, 0), new THREE.Vector3(0, 1, 0), new THREE.Vector3(0, 0, 1)];
   const colors = [COLORS.x, COLORS.y, COLORS.z];
   dirs.forEach((d, i) => {
     group.add(arrow(d, length, radius, colors[i]));
-    const label = textSprite(names[i], colors[i], labelScale);
+    const label = textSprite(names[i], colors[i], labelScale, labels);
     label.position.copy(d).multiplyScalar(length + labelScale * 0.6);
     group.add(label);
   });
@@ -89,7 +105,7 @@ function circle(normal, color, opacity) {
 
 // Lambert shading throughout: cheap enough for software WebGL in a
 // classroom laptop or the test's headless browser.
-function makeThorax() {
+function makeThorax(labels) {
   const group = new THREE.Group();
   const skin = new THREE.MeshLambertMaterial({
     color: 0x94a3b8, transparent: true, opacity: 0.35, depthWrite: false,
@@ -111,13 +127,13 @@ function makeThorax() {
   head.position.set(-0.03, 0.42, midline);
   group.add(trunk, girdle, neck, head);
   // The thorax axes at the IJ.
-  const frame = axes(0.38, 0.018, ['X', 'Y', 'Z'], 0.15);
+  const frame = axes(0.38, 0.018, ['X', 'Y', 'Z'], 0.15, labels);
   frame.position.set(0.15, 0.05, midline);
   group.add(frame);
   return group;
 }
 
-function makeHumerus() {
+function makeHumerus(labels) {
   const group = new THREE.Group();
   const bone = new THREE.MeshLambertMaterial({ color: 0xe2e8f0 });
   const forearmSkin = new THREE.MeshLambertMaterial({ color: 0xfb923c });
@@ -134,7 +150,7 @@ function makeHumerus() {
   const hand = new THREE.Mesh(new THREE.SphereGeometry(0.065, 20, 12), forearmSkin);
   hand.position.set(0.53, -ELBOW_DISTANCE, 0);
   group.add(headBall, shaft, elbow, forearm, hand);
-  group.add(axes(0.42, 0.012, ['x', 'y', 'z'], 0.12));
+  group.add(axes(0.42, 0.012, ['x', 'y', 'z'], 0.12, labels));
   return group;
 }
 
@@ -167,8 +183,9 @@ export class RigScene {
     sun.position.set(3, 4, 2);
     this.scene.add(sun);
 
-    this.scene.add(makeThorax());
-    this.humerus = makeHumerus();
+    this.labels = [];  // every text label: {text, canvas, sprite}
+    this.scene.add(makeThorax(this.labels));
+    this.humerus = makeHumerus(this.labels);
     this.scene.add(this.humerus);
 
     const sphere = new THREE.Mesh(new THREE.SphereGeometry(ELBOW_DISTANCE, 48, 32),
@@ -178,8 +195,8 @@ export class RigScene {
     this.scene.add(circle(new THREE.Vector3(0, 0, 1), 0x93c5fd, 0.2));   // sagittal
     this.scene.add(circle(new THREE.Vector3(1, 0, 0), 0x93c5fd, 0.2));   // frontal
     // Beside the pole, where the elbow of the hanging arm covers nothing.
-    const down = textSprite('down', 0xcbd5e1, 0.2);
-    down.position.set(0.05, -ELBOW_DISTANCE - 0.05, -0.3);
+    const down = textSprite('down', 0xcbd5e1, 0.16, this.labels);
+    down.position.set(0.05, -ELBOW_DISTANCE - 0.05, -0.42);
     this.scene.add(down);
 
     this.trailPositions = new Float32Array(MAX_TRAIL * 2 * 3);
@@ -217,13 +234,22 @@ export class RigScene {
     this.trailGeometry.setDrawRange(0, 0);
   }
 
+  // Every sample as it arrives: its elbow on the path (so the path is as
+  // smooth as the stream however few frames the browser draws).
+  addToPath(sample) {
+    const q = sample.q_thorax_humerus;
+    if (!Array.isArray(q) || q.length !== 4 || !q.every(Number.isFinite)) return;
+    const elbow = new THREE.Vector3(0, -1, 0).applyQuaternion(threeQuaternion(q).normalize());
+    this.addTrailPoint(elbow.normalize());
+  }
+
+  // The sample to draw in the next frame: the arm's pose.
   setSample(sample) {
     const q = sample.q_thorax_humerus;
     if (!Array.isArray(q) || q.length !== 4 || !q.every(Number.isFinite)) return;
     this.humerus.quaternion.copy(threeQuaternion(q)).normalize();
     const elbow = new THREE.Vector3(0, -ELBOW_DISTANCE, 0).applyQuaternion(this.humerus.quaternion);
     this.elbowMarker.position.copy(elbow);
-    this.addTrailPoint(elbow.clone().normalize());
     this.sampleShown = sample;
   }
 
@@ -254,6 +280,12 @@ export class RigScene {
   // curious: it must equal -(humerus_axes_thorax.y) of the sample shown.
   elbowPosition() {
     return this.elbowMarker.position.toArray();
+  }
+
+  // The path's points (unit directions of the elbow, oldest first), for
+  // tests and the curious.
+  pathPoints() {
+    return this.trail.map((d) => d.toArray());
   }
 
   render() {
