@@ -15,12 +15,12 @@
 // and 180 deg, no text label in the 3D view is cut off, and that the
 // banner says STALE when samples stop, stays STALE (not DISCONNECTED)
 // while heartbeats come, says DISCONNECTED when the server dies, and
-// clears when a server is back. Nothing here waits a fixed time or samples a moving signal in a
-// time window: the server is paused and stepped to chosen poses, and every
-// wait is for a state of the page (with a deadline that only bounds a
-// failure). Screenshots go to the artifacts folder (paths printed).
-// Missing prerequisites fail the test with what to install; nothing is
-// skipped.
+// clears when a server is back. Nothing here waits a fixed time or
+// samples a moving signal in a time window: the server is paused and
+// stepped to chosen poses, and every wait is for a state of the page
+// (with a deadline that only bounds a failure). Screenshots go to the
+// artifacts folder (paths printed). Missing prerequisites fail the test
+// with what to install; nothing is skipped.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import { createRequire } from 'node:module';
