@@ -303,8 +303,16 @@ async function main() {
       problems.push(`console error: ${m.text()}`);
     });
     page.on('request', (r) => { if (!r.url().startsWith(origin)) foreign.push(r.url()); });
+    let reopened = 0;
     page.on('requestfailed', (r) => {
       if (serverDown && r.url().endsWith('/events')) return;
+      // The page closed its own stream to open a new one (it does when it
+      // has heard nothing for SILENT_AFTER_MS, which a loaded machine can
+      // make it think): by design, not an error.
+      if (r.url().endsWith('/events') && r.failure()?.errorText === 'net::ERR_ABORTED') {
+        reopened += 1;
+        return;
+      }
       problems.push(`request failed: ${r.url()} ${r.failure()?.errorText}`);
     });
     page.on('response', (r) => { if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`); });
@@ -497,16 +505,19 @@ async function main() {
     server = startServer(args.server, ['--port', port, '--rate', '60']);
     servers.push(server.child);
     await server.url;
-    serverDown = false;
     await page.waitForFunction(() => swingspinView.state === 'live' &&
       document.getElementById('status-word').textContent === 'LIVE', null, WAIT_POLLING);
+    // Only now: the page's attempts while no server listened are reported
+    // to this test after they failed, which may be after the new server
+    // listens; once the page is live they have all been reported.
+    serverDown = false;
     check(await page.evaluate(() => swingspinView.connections) > connectionsBefore, 'the page opened a new stream');
     ok('reconnects by itself and the banner clears');
 
     check(problems.length === 0, `no errors in the page:\n  ${problems.join('\n  ')}`);
     check(foreign.length === 0, `nothing loaded from outside the server: ${foreign.join(', ')}`);
     check(await page.evaluate(() => swingspinView.rejected) === 0, 'every sample had the expected schema');
-    ok('no page errors, no failed or foreign requests');
+    ok(`no page errors, no failed or foreign requests (the page reopened its stream itself ${reopened} times)`);
   } finally {
     if (context) await context.close().catch(() => {});
     for (const child of servers) if (child.exitCode === null) child.kill('SIGKILL');

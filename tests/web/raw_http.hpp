@@ -27,7 +27,8 @@ namespace swingspin::web::test {
 
 struct HttpHead {
   int status = 0;
-  std::map<std::string, std::string> headers;  ///< names lower-cased
+  std::map<std::string, std::string> headers;  ///< names lower-cased (the last of each)
+  int connection_headers = 0;                  ///< how many Connection lines came
 };
 
 struct SseEvent {
@@ -235,6 +236,7 @@ class RawConnection {
         }
         std::string value = line.substr(colon + 1);
         value.erase(0, value.find_first_not_of(' '));
+        head.connection_headers += name == "connection" ? 1 : 0;
         head.headers[name] = value;
       }
       pos = next;

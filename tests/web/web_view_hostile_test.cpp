@@ -337,6 +337,7 @@ TEST(WebViewHostile, RefusalsCloseTheirConnection) {
     EXPECT_EQ(head->status, c.status) << c.request;
     EXPECT_EQ(head->headers.at("connection"), "close") << c.request;
     EXPECT_FALSE(head->headers.contains("keep-alive")) << c.request;
+    EXPECT_EQ(head->connection_headers, 1) << c.request;
     std::string rest = conn.take_body_start();
     EXPECT_TRUE(closed_by_server(conn, 30.0, &rest)) << c.request;
     EXPECT_EQ(rest.find("HTTP/1.1"), std::string::npos) << c.request << rest;

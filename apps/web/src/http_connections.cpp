@@ -105,9 +105,13 @@ ConnectionStream::Wait ConnectionStream::wait_for_request(std::chrono::milliseco
     case Ready::error:
       return Wait::closed;
   }
-  // Readable: data, or the client closed (a zero-length read).
+  // Readable: data, or the client closed (a zero-length read). Nothing
+  // after all (a spurious wake): the request's own deadline covers it.
   char byte = 0;
   const ssize_t n = ::recv(sock_, &byte, 1, MSG_PEEK | MSG_DONTWAIT);
+  if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) {
+    return Wait::ready;
+  }
   return n > 0 ? Wait::ready : Wait::closed;
 }
 
@@ -305,7 +309,18 @@ HttpConnections::~HttpConnections() {
 
 bool HttpConnections::raise_backlog() {
   const socket_t sock = svr_sock_;
-  return sock != INVALID_SOCKET && ::listen(sock, limits_.listen_backlog) == 0;
+  if (sock == INVALID_SOCKET) {
+    return false;
+  }
+  if (::listen(sock, limits_.listen_backlog) == 0) {
+    return true;
+  }
+  // Not listening after all: the socket is closed here (cpp-httplib's
+  // stop() closes it only once it runs).
+  const int error = errno;
+  ::close(svr_sock_.exchange(INVALID_SOCKET));
+  errno = error;
+  return false;
 }
 
 void HttpConnections::stop_all() {

@@ -159,7 +159,8 @@ class HttpConnections final : public httplib::Server {
   ~HttpConnections() override;
 
   /// After bind_to_port / bind_to_any_port: the listen backlog raised to
-  /// the limits' (cpp-httplib listens with 5). False if it fails.
+  /// the limits' (cpp-httplib listens with 5). False if it fails (errno
+  /// says why; the socket is closed then).
   bool raise_backlog();
   /// Wakes every connection's wait and stops listening.
   void stop_all();

@@ -163,14 +163,20 @@ void WebView::Impl::configure() {
   // response that closes says only that (no Keep-Alive beside it), and
   // the connection ends once it is written.
   http.set_post_routing_handler([](const httplib::Request&, httplib::Response& res) {
-    if (res.status >= 400) {
-      res.set_header("Connection", "close");
+    bool close = res.status >= 400;
+    const auto [first, last] = res.headers.equal_range("Connection");
+    for (auto it = first; it != last; ++it) {
+      close = close || it->second == "close";
     }
-    if (res.get_header_value("Connection") == "close") {
-      res.headers.erase("Keep-Alive");
-      if (detail::ConnectionStream* connection = detail::HttpConnections::current()) {
-        connection->close_after_response();
-      }
+    if (!close) {
+      return;
+    }
+    // One "Connection: close" (the handler's and cpp-httplib's would be two).
+    res.headers.erase("Connection");
+    res.headers.erase("Keep-Alive");
+    res.set_header("Connection", "close");
+    if (detail::ConnectionStream* connection = detail::HttpConnections::current()) {
+      connection->close_after_response();
     }
   });
   http.Get("/events",
