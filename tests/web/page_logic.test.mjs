@@ -62,6 +62,7 @@ test('stale when no sample comes for more than half a second, although heartbeat
   assert.equal(stream.poll().state, 'live');
   clock.t = STALE_AFTER_MS + 1;
   sources[0].heartbeat();
+  assert.equal(stream.heartbeats, 1);
   const s = stream.poll();
   assert.equal(s.state, 'stale');
   assert.match(s.detail, /no new sample for 0\.5 s/);

@@ -27,13 +27,14 @@ const statusWord = document.getElementById('status-word');
 const statusDetail = document.getElementById('status-detail');
 const overlay = document.getElementById('view-overlay');
 let shownState = null;
-const stateChanges = [];  // every state shown, with the page's time
+const stateChanges = [];  // the states shown, with the page's time (the last 1000)
 
 function showStatus() {
   const { state, detail } = stream.poll();
   if (state !== shownState) {
     shownState = state;
     stateChanges.push({ state, at: performance.now() });
+    if (stateChanges.length > 1000) stateChanges.shift();
     statusBox.dataset.state = state;
     statusWord.textContent = STATUS_WORDS[state];
     overlay.dataset.state = state;
