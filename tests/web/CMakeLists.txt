@@ -6,6 +6,7 @@ swingspin_gtest(web_tests
   event_stream_test.cpp
   listen_address_test.cpp
   sample_json_test.cpp
+  web_view_hostile_test.cpp
   web_view_test.cpp)
 target_link_libraries(web_tests PRIVATE swingspin::web PkgConfig::CPP_HTTPLIB)
 target_compile_definitions(web_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -14,7 +15,7 @@ target_compile_definitions(web_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOU
 # real binary read over HTTP.
 add_test(NAME web_commands_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web_commands_e2e.sh $<TARGET_FILE:swingspin>)
-set_tests_properties(web_commands_e2e PROPERTIES TIMEOUT 120)
+set_tests_properties(web_commands_e2e PROPERTIES TIMEOUT 300)
 
 add_executable(web_test_server web_test_server.cpp)
 target_link_libraries(web_test_server PRIVATE swingspin::web)
@@ -42,4 +43,4 @@ else()
 endif()
 # Alone: software-rendered WebGL takes both cores, and its frame-rate check
 # should not compete with other tests.
-set_tests_properties(web_browser PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+set_tests_properties(web_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -17,6 +17,7 @@ let pending = null;  // the newest sample not yet drawn
 const stream = new SampleStream({
   onSample(sample) {
     pending = sample;
+    scene.addToPath(sample);
     plots.add(sample);
   },
 });
@@ -26,11 +27,14 @@ const statusWord = document.getElementById('status-word');
 const statusDetail = document.getElementById('status-detail');
 const overlay = document.getElementById('view-overlay');
 let shownState = null;
+const stateChanges = [];  // the states shown, with the page's time (the last 1000)
 
 function showStatus() {
   const { state, detail } = stream.poll();
   if (state !== shownState) {
     shownState = state;
+    stateChanges.push({ state, at: performance.now() });
+    if (stateChanges.length > 1000) stateChanges.shift();
     statusBox.dataset.state = state;
     statusWord.textContent = STATUS_WORDS[state];
     overlay.dataset.state = state;
@@ -71,7 +75,14 @@ window.swingspinView = {
   get connections() { return stream.connections; },
   get framesRendered() { return scene.framesRendered; },
   get state() { return shownState; },
+  get stateChanges() { return stateChanges.slice(); },
+  get lastSampleAt() { return stream.lastSampleAt; },
+  get heartbeats() { return stream.heartbeats; },
   elbowPosition: () => scene.elbowPosition(),
+  pathPoints: () => scene.pathPoints(),
+  labels: () => scene.labels.map((l) => ({ text: l.text, canvas: l.canvas,
+    scale: [l.sprite.scale.x, l.sprite.scale.y] })),
+  yTicks: () => plots.yTicks(),
 };
 
 stream.open();
