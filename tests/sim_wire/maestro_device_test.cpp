@@ -119,6 +119,29 @@ TEST_F(MaestroDeviceTest, SpeedLimitRampsTheReportedPulseEveryTenMilliseconds) {
   EXPECT_NEAR(rig_->bus().actual_units()[0], 1304.0, 5.0);
 }
 
+TEST_F(MaestroDeviceTest, WithoutSpeedOrAccelerationLimitsANewTargetIsThePositionAtOnce) {
+  // Guide 5.e, Set Speed: with speed 0 and acceleration 0 setting a target
+  // affects the channel's position immediately, so Get Position shows it
+  // at once, not at the next 10 ms update.
+  send({0x84, 0x00, 0x30, 0x22});  // 4400 qus: pulses on
+  run(0.0203);                     // mid-way between two updates
+  send({0x84, 0x00, 0x60, 0x28});  // 5216 qus
+  EXPECT_EQ(get_position(0), 5216);
+  // The servo is commanded the new pulse at once too.
+  send({0x84, 0x00, 0x30, 0x22});
+  EXPECT_EQ(get_position(0), 4400);
+  // With a speed limit the position still waits for the ramp.
+  send({0x87, 0x00, 0x28, 0x00});
+  send({0x84, 0x00, 0x60, 0x28});
+  EXPECT_EQ(get_position(0), 4400);
+  // So it does with an acceleration limit alone.
+  send({0x87, 0x00, 0x00, 0x00});
+  send({0x89, 0x00, 0x05, 0x00});
+  send({0x84, 0x00, 0x70, 0x2E});  // 6000 qus
+  EXPECT_EQ(device_->target_qus(0), 6000);
+  EXPECT_EQ(get_position(0), 4400);
+}
+
 TEST_F(MaestroDeviceTest, TheHumerusTurnsAsTheRampedPulseDrivesTheServo) {
   const Rotation q0 = rig_->model().q_thorax_humerus();
   send({0x84, 0x00, 0x30, 0x22});  // 1100 us: joint 1 at 0 deg

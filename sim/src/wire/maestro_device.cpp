@@ -474,9 +474,11 @@ void MaestroDevice::set_target(Channel& channel, std::uint16_t target_qus) noexc
   const std::uint16_t lo = to_qus(channel.config.min_us);
   const std::uint16_t hi = to_qus(channel.config.max_us);
   channel.target_qus = std::clamp(target_qus, lo, hi);
-  if (channel.position_qus == 0.0) {
+  if (channel.position_qus == 0.0 || (channel.speed == 0 && channel.acceleration == 0)) {
     // From pulses off the Maestro cannot ramp: it does not know where the
-    // servo is.
+    // servo is. With speed and acceleration both 0 the guide (5.e, Set
+    // Speed) has a new target change the position at once: Get Position
+    // shows it before the next 10 ms update.
     channel.position_qus = channel.target_qus;
     channel.velocity_qus = 0.0;
   }

@@ -30,6 +30,8 @@
 // quarter-microseconds per update per update (the guide's units), braking
 // so as to stop at the target; neither limit applies to the first target
 // after pulses were off (the Maestro does not know where the servo is).
+// With speed and acceleration both 0 a new target is the position at once
+// (guide 5.e, Set Speed), so Get Position shows it before the next update.
 // Pololu publishes the units, not the firmware's arithmetic: this is a
 // trapezoid in those units, checked against them, not a bit-exact copy.
 //
