@@ -5,5 +5,6 @@ swingspin_gtest(sim_wire_tests
   faults_test.cpp
   maestro_device_test.cpp
   dynamixel_device_test.cpp
+  dynamixel_instructions_test.cpp
   wire_server_test.cpp)
 target_link_libraries(sim_wire_tests PRIVATE swingspin::sim)

@@ -8,12 +8,14 @@
 #include <numbers>
 #include <random>
 
+#include "dynamixel_test_support.hpp"
 #include "swingspin/sim/wire/dynamixel_device.hpp"
 #include "wire_test_support.hpp"
 
 namespace swingspin::sim::wire {
 namespace {
 
+using namespace dxl_test;  // NOLINT(google-build-using-namespace): the tests' helpers
 namespace dxa = dynamixel_address;
 using wire_test::Bytes;
 using wire_test::CaptureSink;
@@ -26,74 +28,6 @@ using wire_test::make_rig;
 using wire_test::reference_crc16;
 using wire_test::run_for;
 using wire_test::with_crc16;
-
-constexpr double kCountsPerRad = 4096.0 / (2.0 * std::numbers::pi);
-
-Bytes hex(const char* text) {
-  Bytes out;
-  unsigned v = 0;
-  int digits = 0;
-  for (const char* p = text; *p != '\0'; ++p) {
-    const char c = *p;
-    if (c == ' ') {
-      continue;
-    }
-    v = v * 16 + static_cast<unsigned>(c <= '9' ? c - '0' : c - 'A' + 10);
-    if (++digits == 2) {
-      out.push_back(static_cast<std::uint8_t>(v));
-      v = 0;
-      digits = 0;
-    }
-  }
-  return out;
-}
-
-Bytes write_instruction(std::uint8_t id, std::uint16_t address, const Bytes& data) {
-  return dxl_instruction(id, 0x03, cat({le(address, 2), data}));
-}
-
-Bytes read_instruction(std::uint8_t id, std::uint16_t address, std::uint16_t length) {
-  return dxl_instruction(id, 0x02, cat({le(address, 2), le(length, 2)}));
-}
-
-/// The status packet a servo should send, by the e-Manual's layout (no
-/// stuffing needed for these params).
-Bytes expected_status(std::uint8_t id, std::uint8_t error, const Bytes& params) {
-  const std::size_t length = params.size() + 4;
-  Bytes p = {0xFF,
-             0xFF,
-             0xFD,
-             0x00,
-             id,
-             static_cast<std::uint8_t>(length),
-             static_cast<std::uint8_t>(length >> 8U),
-             0x55,
-             error};
-  p.insert(p.end(), params.begin(), params.end());
-  return with_crc16(p);
-}
-
-class DynamixelDeviceTest : public ::testing::Test {
- protected:
-  void make(const DynamixelDeviceConfig& config = {}, const sim::SimConfig& sim = {}) {
-    device_.reset();
-    rig_ = make_rig(dynamixel_rig(), sim);
-    device_ = DynamixelDevice::create(rig_->bus(), config).value();
-  }
-  void SetUp() override { make(); }
-  void send(const Bytes& bytes) { feed(*device_, *rig_, bytes, sink_); }
-  void run(double dt_s) { run_for(*device_, *rig_, dt_s, sink_); }
-  /// Sends and returns the one status that comes back (empty if none).
-  Bytes exchange(const Bytes& bytes) {
-    send(bytes);
-    return sink_.take();
-  }
-  std::uint8_t error_of(const Bytes& status) { return status.size() > 8 ? status[8] : 0xFF; }
-
-  std::unique_ptr<SimRig> rig_;
-  std::unique_ptr<DynamixelDevice> device_;
-  CaptureSink sink_;
-};
 
 TEST(DynamixelCrc16, MatchesTheCheckValueTheEManualsExamplesAndPolynomialDivision) {
   const Bytes check = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
@@ -249,11 +183,13 @@ TEST_F(DynamixelDeviceTest, WritesAreCheckedItemByItemWithTheEManualsErrors) {
   EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kGoalPosition, le(5000, 4)))),
             dynamixel_error::kDataLimit);
   EXPECT_EQ(device_->item(0, dxa::kGoalPosition, 4), 2048U);
-  // Reading beyond the table.
-  EXPECT_EQ(error_of(exchange(read_instruction(1, 140, 10))), dynamixel_error::kAccess);
-  // An instruction this model does not know (Clear).
-  EXPECT_EQ(error_of(exchange(dxl_instruction(1, 0x10, {0x01, 0x44, 0x58, 0x4C, 0x22}))),
-            dynamixel_error::kInstruction);
+  // Reading beyond the table's last address, Indirect Data 56 (661):
+  // "Read (0x02)", an Access error with no parameters.
+  const Bytes beyond = exchange(read_instruction(1, 655, 10));
+  EXPECT_EQ(error_of(beyond), dynamixel_error::kAccess);
+  EXPECT_EQ(beyond, expected_status(1, dynamixel_error::kAccess, {}));
+  // An instruction Protocol 2.0 does not define.
+  EXPECT_EQ(error_of(exchange(dxl_instruction(1, 0x07, {}))), dynamixel_error::kInstruction);
   EXPECT_EQ(device_->log().counters().applied, 0U);
 }
 
@@ -348,8 +284,10 @@ TEST_F(DynamixelDeviceTest, AStalledServoRaisesOverloadWithTheAlertBitAndShutsDo
   // Torque cannot come back until Reboot.
   EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kTorqueEnable, {1}))),
             dynamixel_error::kAlert | dynamixel_error::kResultFail);
-  // Reboot: its status still carries the alert, then the error is gone.
+  // Reboot: its status still carries the alert; once booted the error is
+  // gone.
   EXPECT_EQ(error_of(exchange(dxl_instruction(1, 0x08, {}))), dynamixel_error::kAlert);
+  run(device_->config().boot_time_s + 0.01);
   EXPECT_EQ(error_of(exchange(dxl_instruction(1, 0x01, {}))), 0x00);
 }
 
@@ -371,10 +309,39 @@ TEST_F(DynamixelDeviceTest, BusWatchdogStopsTheServoWhenTheHostGoesQuiet) {
   EXPECT_LT(stopped, 3400.0);
   run(0.2);
   EXPECT_NEAR(rig_->bus().actual_units()[0], stopped, 40.0);  // it stopped short of 3500
+  // XL430-W250, "Bus Watchdog(98)": once tripped the item reads -1 and the
+  // goal values are read-only (a Data Range error) until 0 is written.
+  EXPECT_EQ(exchange(read_instruction(1, dxa::kBusWatchdog, 1)), expected_status(1, 0, {0xFF}));
   EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kGoalPosition, le(3500, 4)))),
             dynamixel_error::kDataRange);
-  exchange(write_instruction(1, dxa::kBusWatchdog, {0}));
+  EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kGoalVelocity, le(10, 4)))),
+            dynamixel_error::kDataRange);
+  EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kGoalPwm, le(100, 2)))),
+            dynamixel_error::kDataRange);
+  // Only 0 clears it (the model's reading: another value is refused).
+  EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kBusWatchdog, {5}))),
+            dynamixel_error::kDataRange);
+  EXPECT_EQ(device_->item(0, dxa::kBusWatchdog, 1), 0xFFU);
+  EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kBusWatchdog, {0}))), 0x00);
+  EXPECT_EQ(exchange(read_instruction(1, dxa::kBusWatchdog, 1)), expected_status(1, 0, {0x00}));
   EXPECT_EQ(error_of(exchange(write_instruction(1, dxa::kGoalPosition, le(3500, 4)))), 0x00);
+}
+
+TEST_F(DynamixelDeviceTest, ATrippedBusWatchdogHasClearedTheProfiles) {
+  // "Bus Watchdog(98)" example step 4: when it stops, Profile Acceleration
+  // and Profile Velocity are 0.
+  exchange(write_instruction(1, dxa::kProfileVelocity, le(200, 4)));
+  exchange(write_instruction(1, dxa::kProfileAcceleration, le(50, 4)));
+  exchange(write_instruction(1, dxa::kTorqueEnable, {1}));
+  exchange(write_instruction(1, dxa::kBusWatchdog, {1}));  // 20 ms
+  run(0.03);
+  EXPECT_EQ(device_->item(0, dxa::kBusWatchdog, 1), 0xFFU);
+  EXPECT_EQ(device_->item(0, dxa::kProfileVelocity, 4), 0U);
+  EXPECT_EQ(device_->item(0, dxa::kProfileAcceleration, 4), 0U);
+  // A servo with torque off is not watched.
+  exchange(write_instruction(2, dxa::kBusWatchdog, {1}));
+  run(0.1);
+  EXPECT_EQ(device_->item(1, dxa::kBusWatchdog, 1), 1U);
 }
 
 TEST_F(DynamixelDeviceTest, TheLineFollowsANewBaudOnceEveryServoHasIt) {
@@ -402,6 +369,9 @@ TEST_F(DynamixelDeviceTest, FactoryResetKeepingIdAndBaudRestoresTheOtherDefaults
   EXPECT_EQ(device_->item(1, dxa::kReturnDelayTime, 1), 250U);
   EXPECT_EQ(device_->item(1, dxa::kMaxPositionLimit, 4), 4095U);
   EXPECT_EQ(device_->item(1, dxa::kId, 1), 2U);
+  // The servo reboots after a Factory Reset ("the device is rebooted").
+  EXPECT_TRUE(device_->booting(1));
+  run(device_->config().boot_time_s + 0.01);
   EXPECT_EQ(error_of(exchange(dxl_instruction(2, 0x06, {0x05}))), dynamixel_error::kDataRange);
 }
 
