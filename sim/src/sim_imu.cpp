@@ -1,8 +1,10 @@
 #include "swingspin/sim/sim_imu.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
+#include "rotation_vector.hpp"
 #include "swingspin/core/angles.hpp"
 
 namespace swingspin::sim {
@@ -89,6 +91,7 @@ SimImu::SimImu(const ShoulderModel* model, const Clock& clock, const Rotation& q
     : model_(model),
       clock_(clock),
       q_body_imu_(q_body_imu * config.q_mount_error),
+      p_body_imu_m_(model != nullptr ? model->rig().p_humerus_imu_m : Eigen::Vector3d::Zero()),
       config_(config),
       drift_axis_world_(config.drift_axis_world.normalized()),
       t_start_s_(clock.now_s()),
@@ -141,6 +144,24 @@ std::optional<OrientationSample> SimImu::read() noexcept {
     last_index_ = newest;
   }
   return last_sample_;
+}
+
+ImuMotion SimImu::motion_at(double t_s) const noexcept {
+  ImuMotion m;
+  if (model_ == nullptr) {
+    return m;  // the thorax stands still
+  }
+  constexpr double h = kImuDifferenceStep_s;
+  const double c = std::min(t_s, clock_.now_s() - h);
+  const Rotation before = model_->q_thorax_humerus_at(c - h);
+  const Rotation centre = model_->q_thorax_humerus_at(c);
+  const Rotation after = model_->q_thorax_humerus_at(c + h);
+  const Eigen::Vector3d omega_body = detail::rotation_vector(before.inverse() * after) / (2.0 * h);
+  m.omega_imu_rad_s = q_body_imu_.inverse() * omega_body;
+  const Eigen::Vector3d second_difference =
+      after * p_body_imu_m_ - 2.0 * (centre * p_body_imu_m_) + before * p_body_imu_m_;
+  m.accel_world_m_s2 = config_.q_world_thorax * (second_difference / (h * h));
+  return m;
 }
 
 bool SimImu::inject_fault(DeviceFault fault) noexcept {

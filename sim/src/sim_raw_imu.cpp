@@ -5,6 +5,7 @@
 #include <limits>
 #include <string>
 
+#include "rotation_vector.hpp"
 #include "swingspin/core/angles.hpp"
 
 namespace swingspin::sim {
@@ -35,21 +36,6 @@ Status check_finite(const char* field, const Eigen::Vector3d& v) {
     return raw_imu_error(ErrorCode::non_finite, std::string(field) + " is not finite");
   }
   return {};
-}
-
-// The rotation vector (axis times angle in [0, pi]) of a rotation.
-Eigen::Vector3d rotation_vector(const Rotation& r) noexcept {
-  Eigen::Vector3d v(r.x(), r.y(), r.z());
-  double w = r.w();
-  if (w < 0.0) {
-    v = -v;
-    w = -w;
-  }
-  const double s = v.norm();
-  if (s < 1e-12) {
-    return 2.0 * v;  // angle = 2 asin(s) = 2 s to within s^3
-  }
-  return v * (2.0 * std::atan2(s, w) / s);
 }
 
 }  // namespace
@@ -181,7 +167,7 @@ RawImuSample SimRawImu::sample_at(double t_s) const noexcept {
     const Rotation before = model_->q_thorax_humerus_at(t_s - h);
     const Rotation now = model_->q_thorax_humerus_at(t_s);
     const Rotation after = model_->q_thorax_humerus_at(t_s + h);
-    const Eigen::Vector3d w_body = rotation_vector(before.inverse() * after) / (2.0 * h);
+    const Eigen::Vector3d w_body = detail::rotation_vector(before.inverse() * after) / (2.0 * h);
     s.gyro_rad_s = q_body_imu_.inverse() * w_body;
     const Eigen::Vector3d second_difference =
         after * p_body_imu_m_ - 2.0 * (now * p_body_imu_m_) + before * p_body_imu_m_;

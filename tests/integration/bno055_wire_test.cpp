@@ -27,6 +27,7 @@
 #include <utility>
 #include <vector>
 
+#include "../sensor_drivers/bno055_earth.hpp"
 #include "support/pty_interposer.hpp"
 #include "swingspin/drivers/bno055.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
@@ -56,6 +57,16 @@ constexpr double kDeadbandTolerance_rad = 1.5 * kDeg;
 
 Rotation about(const Eigen::Vector3d& axis, double angle_rad) {
   return Rotation::from_unit_axis_angle(axis, angle_rad);
+}
+
+/// The chip reports in the earth frame (datasheet 3.6.5, Table 3-13: Z up,
+/// Y north), not the simulator's Y-up world: the world as the chip's earth
+/// sees it (its +X east, the simulated chip's default).
+const Rotation kEarthWorld = bno055_test::q_earth_world_east();
+
+/// A sample in the simulator's world again.
+Rotation in_world(const OrientationSample& s) {
+  return kEarthWorld.inverse() * s.q_world_imu;
 }
 
 /// The angle of a rotation about +Y (the rotation assumed to be about Y).
@@ -199,7 +210,7 @@ class BnoOnWire {
         return ::testing::AssertionFailure() << "the stream stopped";
       }
       t_s = s->t_s;
-      last_deg = s->q_world_imu.angular_distance_rad(pose) / kDeg;
+      last_deg = in_world(*s).angular_distance_rad(pose) / kDeg;
       in_a_row = last_deg * kDeg < kStillTolerance_rad ? in_a_row + 1 : 0;
       if (in_a_row < n && std::chrono::steady_clock::now() > end) {
         return ::testing::AssertionFailure()
@@ -258,11 +269,12 @@ TEST(Bno055Wire, SetupAndStreamingFollowTheHumerusImuAsTheArmMoves) {
     EXPECT_EQ(d.register_value(0, reg::axis_map_sign), 0x00);
   });
 
-  // At rest at the zero pose: the identity, to within the chip's flicker.
+  // At rest at the zero pose: the world's identity as the earth frame sees
+  // it, to within the chip's flicker.
   std::optional<OrientationSample> s = w.sample_after(w.clock.now_s());
   ASSERT_TRUE(s.has_value()) << "no sample";
-  EXPECT_LT(s->q_world_imu.angular_distance_rad(Rotation::identity()), kStillTolerance_rad)
-      << s->q_world_imu.angular_distance_rad(Rotation::identity()) / kDeg << " deg";
+  EXPECT_LT(s->q_world_imu.angular_distance_rad(kEarthWorld), kStillTolerance_rad)
+      << s->q_world_imu.angular_distance_rad(kEarthWorld) / kDeg << " deg";
   EXPECT_EQ(w.sensor->fault(), DeviceFault::none);
   // The first polls after the switch to fusion may find the output still
   // zero (the chip's first fusion output comes 10 ms into the mode): bad
@@ -305,11 +317,11 @@ TEST(Bno055Wire, SetupAndStreamingFollowTheHumerusImuAsTheArmMoves) {
       break;
     }
     ASSERT_TRUE(seen.sample.has_value());
-    const double got_rad = angle_about_y(seen.sample->q_world_imu);
-    EXPECT_LT(
-        seen.sample->q_world_imu.angular_distance_rad(about(Eigen::Vector3d::UnitY(), got_rad)),
-        kStillTolerance_rad)
-        << "a turn about Y only";
+    const Rotation got = in_world(*seen.sample);
+    const double got_rad = angle_about_y(got);
+    EXPECT_LT(got.angular_distance_rad(about(Eigen::Vector3d::UnitY(), got_rad)),
+              kStillTolerance_rad)
+        << "a turn about the vertical only";
     const double lag_rad = now_rad - got_rad;
     const double allowed_rad = kSpeed_rad_s * (seen.age_s + kLatency_s) + kStillTolerance_rad;
     EXPECT_GT(lag_rad, -kStillTolerance_rad)
@@ -385,12 +397,12 @@ TEST(Bno055Wire, AnAxisRemapIsWrittenToTheChipAndTheOutputIsInTheRemappedFrame) 
       0, 0, -1;
   const Result<Rotation> q_chip_remapped = Rotation::from_matrix(p6);
   ASSERT_TRUE(q_chip_remapped) << q_chip_remapped.error().message;
-  const Rotation expected = pose * *q_chip_remapped;
+  const Rotation expected = kEarthWorld * pose * *q_chip_remapped;
   const std::optional<OrientationSample> s = w.sample_after(w.clock.now_s());
   ASSERT_TRUE(s.has_value()) << "no sample";
   EXPECT_LT(s->q_world_imu.angular_distance_rad(expected), kStillTolerance_rad)
       << s->q_world_imu.angular_distance_rad(expected) / kDeg << " deg from the remapped pose";
-  EXPECT_GT(s->q_world_imu.angular_distance_rad(pose), 170.0 * kDeg)
+  EXPECT_GT(s->q_world_imu.angular_distance_rad(kEarthWorld * pose), 170.0 * kDeg)
       << "P6 turns the frame half round: not the chip's own frame";
   EXPECT_EQ(w.sensor->fault(), DeviceFault::none);
 }
@@ -554,7 +566,7 @@ TEST(Bno055Wire, AnUnplugLatchesLinkLostAndReconnectBringsTheStreamBack) {
   const std::optional<OrientationSample> s = w.sample_after(w.clock.now_s());
   ASSERT_TRUE(s.has_value()) << "no samples after the reconnect";
   EXPECT_EQ(w.sensor->fault(), DeviceFault::none);
-  EXPECT_LT(s->q_world_imu.angular_distance_rad(Rotation::identity()), kStillTolerance_rad);
+  EXPECT_LT(s->q_world_imu.angular_distance_rad(kEarthWorld), kStillTolerance_rad);
   EXPECT_EQ(w.sensor->state(), DeviceState::inactive) << "streaming";
   w.with_device(
       [](sim::SimRig&, sim::wire::Bno055Device& d) { EXPECT_EQ(d.operating_mode(), 0x0C); });

@@ -14,6 +14,7 @@ target_link_libraries(sensor_driver_tests PRIVATE swingspin::drivers swingspin_a
 
 swingspin_gtest(bno055_device_tests
   bno055_device_test.cpp
+  bno055_data_test.cpp
   bno055_loop_test.cpp)
 target_include_directories(bno055_device_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(bno055_device_tests PRIVATE swingspin::sim swingspin::drivers)

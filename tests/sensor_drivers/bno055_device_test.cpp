@@ -2,9 +2,12 @@
 // datasheet BST-BNO055-DS000: the UART protocol and its error replies
 // (section 4.7), the register map and its reset values (Table 4-2), operation
 // modes and their switching times (3.3, Table 3-6), axis remap (3.4), units
-// (3.6.1), the calibration profile (3.6.4) and the quaternion output
-// (3.6.5.5), checked against hand-quantised values of rotations built from
-// their axis and angle; plus the injected faults.
+// (3.6.1), the calibration profile (3.6.4), the earth frame and the Euler
+// conventions (3.6.5, Table 3-13), the quaternion output (3.6.5.5) and the
+// raw and derived data (3.6.5.1-3.6.5.7), checked against hand-quantised
+// values of rotations built from their axis and angle; plus the injected
+// faults. A chip mounted `flat(q)` is one whose own orientation in the
+// earth frame is q (bno055_earth.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +17,8 @@
 
 #include <Eigen/Geometry>
 
+#include "bno055_chip.hpp"
+#include "bno055_earth.hpp"
 #include "swingspin/core/angles.hpp"
 #include "swingspin/sim/sim_clock.hpp"
 #include "swingspin/sim/sim_imu.hpp"
@@ -22,99 +27,7 @@
 namespace swingspin::sim::wire {
 namespace {
 
-using Bytes = std::vector<std::uint8_t>;
-constexpr double kByte_s = 10.0 / 115200.0;  // 8N1
-
-class Sink final : public ReplySink {
- public:
-  void send(std::span<const std::uint8_t> bytes, double delay_s) override {
-    out.insert(out.end(), bytes.begin(), bytes.end());
-    delays.push_back(delay_s);
-  }
-  Bytes take() {
-    Bytes b;
-    b.swap(out);
-    return b;
-  }
-  Bytes out;
-  std::vector<double> delays;
-};
-
-Bno055DeviceConfig exact_config() {
-  Bno055DeviceConfig c;
-  c.rest_jitter_deg_rms = 0.0;  // bit-exact outputs
-  return c;
-}
-
-struct Chip {
-  explicit Chip(const Rotation& q_thorax_imu = Rotation::identity(),
-                const Bno055DeviceConfig& config = exact_config(),
-                const SimImuConfig& imu_config = {}) {
-    auto i = SimImu::on_thorax(clock, q_thorax_imu, imu_config);
-    EXPECT_TRUE(i.has_value());
-    imu = std::move(i).value();
-    dev = std::make_unique<Bno055Device>(*imu, config);
-  }
-  SimClock clock;
-  std::unique_ptr<SimImu> imu;
-  std::unique_ptr<Bno055Device> dev;
-  Sink sink;
-
-  /// Ticks every millisecond up to t_s, the clock moving with the device.
-  void run_to(double t_s) {
-    while (clock.now_s() < t_s - 1e-12) {
-      clock.sleep_until(std::min(t_s, clock.now_s() + 0.001));
-      dev->tick(clock.now_s(), sink);
-    }
-  }
-  /// Sends bytes at the line rate and returns what came back.
-  Bytes request(const Bytes& bytes) {
-    for (const std::uint8_t b : bytes) {
-      clock.sleep_until(clock.now_s() + kByte_s);
-      dev->receive(b, clock.now_s(), sink);
-    }
-    return sink.take();
-  }
-  Bytes read(std::uint8_t reg, std::uint8_t len) { return request({0xAA, 0x01, reg, len}); }
-  Bytes write(std::uint8_t reg, const Bytes& data) {
-    Bytes r{0xAA, 0x00, reg, static_cast<std::uint8_t>(data.size())};
-    r.insert(r.end(), data.begin(), data.end());
-    return request(r);
-  }
-  /// OPR_MODE write and the wait of Table 3-6.
-  void mode(std::uint8_t m, double wait_s) {
-    EXPECT_EQ(write(0x3D, {m}), (Bytes{0xEE, 0x01}));
-    run_to(clock.now_s() + wait_s);
-  }
-};
-
-std::int16_t q14(double v) {
-  return static_cast<std::int16_t>(std::lround(v * 16384.0));
-}
-
-/// The QUA reply expected for a rotation of angle_rad about unit_axis:
-/// w = cos(angle/2), (x, y, z) = sin(angle/2) axis, each round(v * 2^14).
-Bytes qua_reply(const Eigen::Vector3d& unit_axis, double angle_rad) {
-  const double c = std::cos(angle_rad / 2.0);
-  const double s = std::sin(angle_rad / 2.0);
-  Bytes r{0xBB, 0x08};
-  for (const double v : {c, s * unit_axis.x(), s * unit_axis.y(), s * unit_axis.z()}) {
-    const auto u = static_cast<std::uint16_t>(q14(v));
-    r.push_back(static_cast<std::uint8_t>(u & 0xFFU));
-    r.push_back(static_cast<std::uint8_t>(u >> 8U));
-  }
-  return r;
-}
-
-std::array<double, 4> qua_of(const Bytes& reply) {
-  std::array<double, 4> q{};
-  for (std::size_t i = 0; i < 4; ++i) {
-    q[i] = static_cast<double>(static_cast<std::int16_t>(
-               static_cast<std::uint16_t>(reply[2 + 2 * i] | (reply[3 + 2 * i] << 8U)))) /
-           16384.0;
-  }
-  return q;
-}
+using namespace bno055_chip;  // NOLINT(google-build-using-namespace): the tests' helpers
 
 TEST(Bno055Device, AnswersChipIdAndTheIdBlock) {
   Chip c;
@@ -155,8 +68,20 @@ TEST(Bno055Device, ReservedRegistersAreInvalidAddresses) {
   EXPECT_EQ(c.read(0x6B, 1), (Bytes{0xEE, 0x04}));
   EXPECT_EQ(c.read(0x7F, 2), (Bytes{0xEE, 0x04})) << "past the end of the map";
   EXPECT_EQ(c.write(0x3C, {0x00}), (Bytes{0xEE, 0x04}));
-  // A read may span a reserved register inside the map: it reads zero.
-  EXPECT_EQ(c.read(0x3B, 3), (Bytes{0xBB, 0x03, 0x80, 0x00, 0x00}));
+  // One rule for single and spanning requests (the datasheet is silent;
+  // bno055_device.hpp): a range that touches a reserved register is
+  // refused whole, reads and writes alike.
+  EXPECT_EQ(c.read(0x3B, 3), (Bytes{0xEE, 0x04})) << "UNIT_SEL, reserved 0x3C, OPR_MODE";
+  EXPECT_EQ(c.read(0x6A, 2), (Bytes{0xEE, 0x04})) << "the last profile byte and 0x6B";
+  EXPECT_EQ(c.write(0x3B, {0x80, 0x00}), (Bytes{0xEE, 0x04}));
+  EXPECT_EQ(c.read(0x3B, 1), (Bytes{0xBB, 0x01, 0x80})) << "nothing was written";
+  // Around them, reads and spans work: UNIT_SEL alone, OPR_MODE..SYS_TRIGGER.
+  EXPECT_EQ(c.read(0x3D, 3), (Bytes{0xBB, 0x03, 0x00, 0x00, 0x00}));
+  // Page 1: 0x07 is PAGE_ID, 0x0E is reserved.
+  EXPECT_EQ(c.write(0x07, {0x01}), (Bytes{0xEE, 0x01}));
+  EXPECT_EQ(c.read(0x0E, 1), (Bytes{0xEE, 0x04}));
+  EXPECT_EQ(c.read(0x0D, 3), (Bytes{0xEE, 0x04})) << "GYR_Config_1, reserved 0x0E, INT_MSK";
+  EXPECT_EQ(c.read(0x0F, 2).size(), 4U) << "INT_MSK, INT_EN";
 }
 
 TEST(Bno055Device, LengthsOutsideOneTo128AreRefused) {
@@ -164,11 +89,13 @@ TEST(Bno055Device, LengthsOutsideOneTo128AreRefused) {
   EXPECT_EQ(c.request({0xAA, 0x01, 0x00, 0x00}), (Bytes{0xEE, 0x09}));
   EXPECT_EQ(c.request({0xAA, 0x01, 0x00, 0x81}), (Bytes{0xEE, 0x08}));
   EXPECT_EQ(c.request({0xAA, 0x00, 0x3B, 0x00}), (Bytes{0xEE, 0x09}));
-  const Bytes all = c.read(0x00, 128);
-  ASSERT_EQ(all.size(), 130U);
-  EXPECT_EQ(all[0], 0xBB);
-  EXPECT_EQ(all[1], 0x80);
-  EXPECT_EQ(all[2], 0xA0);
+  // 128 passes the length check; a whole page spans reserved registers, so
+  // it meets the address rule instead (04, not 08).
+  EXPECT_EQ(c.read(0x00, 128), (Bytes{0xEE, 0x04}));
+  const Bytes ids = c.read(0x00, 0x3C);  // CHIP_ID .. UNIT_SEL: no reserved register
+  ASSERT_EQ(ids.size(), 2U + 0x3CU);
+  EXPECT_EQ(ids[1], 0x3C);
+  EXPECT_EQ(ids[2], 0xA0);
 }
 
 TEST(Bno055Device, AWrongStartByteIsAnsweredOncePerBurst) {
@@ -232,10 +159,28 @@ TEST(Bno055Device, AWriteWithOneBadRegisterChangesNothing) {
   EXPECT_EQ(c.dev->operating_mode(), 0x00);
 }
 
-TEST(Bno055Device, FusionOutputIsTheImuQuaternionQuantisedTo2Pow14) {
+TEST(Bno055Device, AChipLyingFlatWithItsYToTheNorthReadsTheIdentity) {
+  // Section 3.6.5, Table 3-13: the output is relative to the earth, heading
+  // 0 with +Y north, Z up.
+  Chip c(q_world_chip_flat_north());
+  c.mode(0x0C, 0.008);
+  c.run_to(c.clock.now_s() + 0.02);
+  EXPECT_EQ(c.read(0x20, 8), (Bytes{0xBB, 0x08, 0x00, 0x40, 0, 0, 0, 0, 0, 0}));
+  EXPECT_EQ(c.read(0x1A, 6), (Bytes{0xBB, 0x06, 0, 0, 0, 0, 0, 0})) << "heading 0, not 360";
+  // The simulator's own identity (the chip's axes along the world's: its Y
+  // up, its Z south) is a chip stood on its edge, 90 deg about its X: not
+  // the identity a Y-up world would have it read.
+  Chip d(Rotation::identity());
+  d.mode(0x0C, 0.008);
+  d.run_to(d.clock.now_s() + 0.02);
+  const std::array<double, 4> q = qua_of(d.read(0x20, 8));
+  EXPECT_NEAR(std::abs(q[0]), std::cos(std::numbers::pi / 4.0), 1e-4);
+}
+
+TEST(Bno055Device, FusionOutputIsTheChipsEarthOrientationQuantisedTo2Pow14) {
   const Eigen::Vector3d axis = Eigen::Vector3d(1.0, 2.0, 2.0) / 3.0;
   const double angle = deg_to_rad(40.0);
-  Chip c(Rotation::from_unit_axis_angle(axis, angle));
+  Chip c(flat(Rotation::from_unit_axis_angle(axis, angle)));
   EXPECT_EQ(c.read(0x20, 8), (Bytes{0xBB, 0x08, 0, 0, 0, 0, 0, 0, 0, 0})) << "CONFIG: zero";
   c.mode(0x0C, 0.008);
   c.run_to(c.clock.now_s() + 0.02);
@@ -247,8 +192,8 @@ TEST(Bno055Device, FusionOutputIsTheImuQuaternionQuantisedTo2Pow14) {
 
 TEST(Bno055Device, AxisRemapTurnsTheOutputIntoTheRemappedFrame) {
   // Placement P0 (0x21, 0x04): X' = -y, Y' = x, Z' = z, a -90 deg turn about
-  // z: with the sensor at identity the output is that turn itself.
-  Chip c;
+  // z: with the chip at the earth's identity the output is that turn itself.
+  Chip c(q_world_chip_flat_north());
   EXPECT_EQ(c.write(0x41, {0x21, 0x04}), (Bytes{0xEE, 0x01}));
   c.mode(0x0C, 0.008);
   c.run_to(c.clock.now_s() + 0.02);
@@ -257,9 +202,9 @@ TEST(Bno055Device, AxisRemapTurnsTheOutputIntoTheRemappedFrame) {
 }
 
 TEST(Bno055Device, RemapComposesOnTheRightOfTheImuOrientation) {
-  // q_out = q_world_imu * q_imu_remapped, checked with rotation matrices.
+  // q_out = q_earth_chip * q_chip_remapped, checked with rotation matrices.
   const Rotation q_imu = Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitX(), deg_to_rad(30.0));
-  Chip c(q_imu);
+  Chip c(flat(q_imu));
   // "x,-z,y": X' = x, Y' = -z, Z' = y (config 0x18, sign 0x02).
   EXPECT_EQ(c.write(0x41, {0x18, 0x02}), (Bytes{0xEE, 0x01}));
   c.mode(0x08, 0.008);
@@ -358,19 +303,91 @@ TEST(Bno055Device, PageOneHasItsOwnMap) {
   EXPECT_EQ(c.read(0x00, 1), (Bytes{0xBB, 0x01, 0xA0}));
 }
 
-TEST(Bno055Device, EulerAnglesFollowUnitSel) {
-  // 30 deg about z: heading 30 deg = 480 (16 LSB/deg) = 0x01E0; in radians
-  // 0.5236 * 900 = 471 = 0x01D7.
-  const Rotation q = Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitZ(), deg_to_rad(30.0));
-  Chip c(q);
+TEST(Bno055Device, HeadingIncreasesTurningClockwiseAndFollowsUnitSel) {
+  // Table 3-13: heading 0..360, increasing turning clockwise (seen from
+  // above, a negative turn about Z up). 30 deg clockwise: 30 deg = 480
+  // (16 LSB/deg, Table 3-29) = 0x01E0; in radians 0.5236 * 900 = 471 =
+  // 0x01D7.
+  const Rotation cw = Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitZ(), deg_to_rad(-30.0));
+  Chip c(flat(cw));
   c.mode(0x0C, 0.008);
   c.run_to(c.clock.now_s() + 0.02);
   EXPECT_EQ(c.read(0x1A, 6), (Bytes{0xBB, 0x06, 0xE0, 0x01, 0, 0, 0, 0}));
   c.mode(0x00, 0.02);
-  EXPECT_EQ(c.write(0x3B, {0x04}), (Bytes{0xEE, 0x01}));
+  EXPECT_EQ(c.write(0x3B, {0x84}), (Bytes{0xEE, 0x01}));  // Android, radians
   c.mode(0x0C, 0.008);
   c.run_to(c.clock.now_s() + 0.02);
   EXPECT_EQ(c.read(0x1A, 6), (Bytes{0xBB, 0x06, 0xD7, 0x01, 0, 0, 0, 0}));
+  // 30 deg anticlockwise is heading 330 deg: 5280 = 0x14A0.
+  Chip d(flat(cw.inverse()));
+  d.mode(0x0C, 0.008);
+  d.run_to(d.clock.now_s() + 0.02);
+  EXPECT_EQ(d.read(0x1A, 2), (Bytes{0xBB, 0x02, 0xA0, 0x14}));
+}
+
+TEST(Bno055Device, HeadingIsWrappedToZeroBefore360) {
+  // 0.01 deg anticlockwise: 359.99 deg, 5759.84 LSB, which rounds to 5760 =
+  // 360.0: the range is [0, 360), so it reads 0. 0.05 deg: 5759.2 -> 5759.
+  for (const auto& [turn_deg, raw] : {std::pair{0.01, 0}, std::pair{0.05, 5759}}) {
+    Chip c(flat(Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitZ(), deg_to_rad(turn_deg))));
+    c.mode(0x0C, 0.008);
+    c.run_to(c.clock.now_s() + 0.02);
+    const Bytes h = c.read(0x1A, 2);
+    ASSERT_EQ(h.size(), 4U);
+    EXPECT_EQ(h[2] | (h[3] << 8U), raw) << turn_deg << " deg";
+  }
+}
+
+TEST(Bno055Device, PitchFollowsTheAndroidOrWindowsFormatAndRollIsTheSame) {
+  // Table 3-13: pitch +180..-180 decreasing turning clockwise (Android,
+  // UNIT_SEL bit 7, the reset value), -180..+180 increasing (Windows);
+  // roll -90..+90 in both. Pitch is about X, roll about Y (the EUL order
+  // heading, roll, pitch: 0x1A, 0x1C, 0x1E). 20 deg about +X
+  // (anticlockwise seen from +X) is pitch +20 = 320 = 0x0140 (Android),
+  // -20 = 0xFEC0 (Windows); 20 deg about +Y is roll +20 in both.
+  const Rotation about_x =
+      Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitX(), deg_to_rad(20.0));
+  const Rotation about_y =
+      Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitY(), deg_to_rad(20.0));
+  for (const std::uint8_t unit_sel : {std::uint8_t{0x80}, std::uint8_t{0x00}}) {
+    const bool android = unit_sel == 0x80;
+    Chip c(flat(about_x));
+    EXPECT_EQ(c.write(0x3B, {unit_sel}), (Bytes{0xEE, 0x01}));
+    c.mode(0x0C, 0.008);
+    c.run_to(c.clock.now_s() + 0.02);
+    EXPECT_EQ(c.read(0x1A, 6), (android ? Bytes{0xBB, 0x06, 0, 0, 0, 0, 0x40, 0x01}
+                                        : Bytes{0xBB, 0x06, 0, 0, 0, 0, 0xC0, 0xFE}))
+        << "UNIT_SEL " << int{unit_sel};
+    Chip d(flat(about_y));
+    EXPECT_EQ(d.write(0x3B, {unit_sel}), (Bytes{0xEE, 0x01}));
+    d.mode(0x0C, 0.008);
+    d.run_to(d.clock.now_s() + 0.02);
+    EXPECT_EQ(d.read(0x1A, 6), (Bytes{0xBB, 0x06, 0, 0, 0x40, 0x01, 0, 0}))
+        << "UNIT_SEL " << int{unit_sel};
+  }
+}
+
+TEST(Bno055Device, AnArmHangingWithTheChipsYUpTheArmReadsPitch90) {
+  // The case: the chip's +Y up the hanging humerus (the world's Y,
+  // up), its Z forward (the world's +X, east here): a real chip reads 90
+  // deg of pitch (its Y turned from the horizontal to the vertical), not a
+  // chip lying flat. Chip X = Y x Z = up x east = north.
+  Eigen::Matrix3d m;
+  m.col(0) = Eigen::Vector3d(0.0, 0.0, -1.0);  // chip X: world -Z = north
+  m.col(1) = Eigen::Vector3d(0.0, 1.0, 0.0);   // chip Y: up
+  m.col(2) = Eigen::Vector3d(1.0, 0.0, 0.0);   // chip Z: east
+  Chip c(Rotation::from_unit(Eigen::Quaterniond(m)));
+  c.mode(0x0C, 0.008);
+  c.run_to(c.clock.now_s() + 0.02);
+  const Bytes e = c.read(0x1A, 6);
+  ASSERT_EQ(e.size(), 8U);
+  const auto s16 = [&](std::size_t i) {
+    return static_cast<std::int16_t>(static_cast<std::uint16_t>(e[2 + i] | (e[3 + i] << 8U)));
+  };
+  EXPECT_EQ(s16(4), 90 * 16) << "pitch";
+  EXPECT_EQ(s16(2), 0) << "roll";
+  // Tipped up from lying flat facing west (+Y west, X north): heading 270.
+  EXPECT_EQ(s16(0), 270 * 16) << "heading";
 }
 
 TEST(Bno055Device, EveryNthReadIsABusOverRun) {
@@ -427,7 +444,7 @@ TEST(Bno055Device, AFrozenOutputStopsUpdatingWhileTheImuMoves) {
 TEST(Bno055Device, AddedNoiseHasTheConfiguredSpread) {
   Bno055DeviceConfig cfg = exact_config();
   cfg.faults.noise_deg_rms = 2.0;
-  Chip c(Rotation::identity(), cfg);
+  Chip c(q_world_chip_flat_north(), cfg);
   c.mode(0x0C, 0.008);
   // The angle of a rotation vector of three N(0, s^2) components has
   // E[angle^2] = 3 s^2.

@@ -16,6 +16,7 @@
 
 #include <unistd.h>
 
+#include "bno055_earth.hpp"
 #include "gated_clock.hpp"
 #include "swingspin/core/angles.hpp"
 #include "swingspin/drivers/bno055.hpp"
@@ -113,10 +114,12 @@ struct Loop {
     ASSERT_TRUE(s.has_value()) << s.error().message;
     sensor = std::move(s).value();
   }
-  /// The SimImu's q_world_imu at time t: drift about +Y since 0, then the
-  /// mounting.
+  /// What the chip reports at time t: the SimImu's q_world_imu (drift
+  /// about the world's +Y since 0, then the mounting) in the chip's earth
+  /// frame (Z up, Y north: bno055_earth.hpp).
   [[nodiscard]] Rotation truth(double t_s, const Rotation& q_thorax_imu) const {
-    return Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitY(),
+    return bno055_test::q_earth_world_east() *
+           Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitY(),
                                           deg_to_rad(kDrift_deg_s) * t_s) *
            q_thorax_imu;
   }

@@ -47,6 +47,18 @@ constexpr std::uint8_t kProfileFirst = 0x55;
 constexpr std::uint8_t kProfileLast = 0x6A;
 constexpr std::uint8_t kOutputFirst = 0x08;  // ACC_DATA .. GRV_DATA, TEMP
 constexpr std::uint8_t kOutputLast = 0x34;
+constexpr std::uint8_t kAcc = 0x08;
+constexpr std::uint8_t kMag = 0x0E;
+constexpr std::uint8_t kGyr = 0x14;
+constexpr std::uint8_t kLia = 0x28;
+constexpr std::uint8_t kGrv = 0x2E;
+
+// UNIT_SEL bits (section 3.6.1, Table 3-11; 3.6.2, Table 3-12).
+constexpr std::uint8_t kUnitAccMg = 0x01;
+constexpr std::uint8_t kUnitGyrRps = 0x02;
+constexpr std::uint8_t kUnitEulRad = 0x04;
+constexpr std::uint8_t kUnitTempF = 0x10;
+constexpr std::uint8_t kUnitAndroid = 0x80;
 
 // Operation modes (Table 3-5).
 constexpr std::uint8_t kConfigMode = 0x00;
@@ -59,15 +71,32 @@ constexpr std::uint8_t kNdof = 0x0C;
 constexpr double kFusionPeriod_s = 0.01;  // 100 Hz (Table 3-5)
 constexpr double kBoot_s = 0.650;         // POR time
 constexpr double kTemperature_c = 23.0;
+constexpr double kStandardGravity_m_s2 = 9.80665;
+
+// Output representations (sections 3.6.5.1-3.6.5.8).
+constexpr double kAccLsbPerMps2 = 100.0;  // also LIA, GRV; 1 mg = 1 LSB
+constexpr double kMagLsbPerUt = 16.0;
+constexpr double kGyrLsbPerDps = 16.0;
+constexpr double kGyrLsbPerRps = 900.0;
+constexpr double kEulLsbPerDeg = 16.0;
+constexpr double kEulLsbPerRad = 900.0;
+constexpr double kQuaLsb = 16384.0;  // 2^14
 
 bool is_fusion(std::uint8_t m) noexcept {
   return m >= kImu && m <= kNdof;
 }
+// Which sensors each operation mode runs (Table 3-5: ACCONLY 1, MAGONLY
+// 2, GYROONLY 3, ACCMAG 4, ACCGYRO 5, MAGGYRO 6, AMG 7, IMU 8, COMPASS 9,
+// M4G 10, NDOF_FMC_OFF 11, NDOF 12).
+bool uses_acc(std::uint8_t m) noexcept {
+  return m == 1 || m == 4 || m == 5 || m == 7 || (m >= kImu && m <= kNdof);
+}
 bool uses_mag(std::uint8_t m) noexcept {
-  return m == kCompass || m == kM4g || m == kNdofFmcOff || m == kNdof;
+  return m == 2 || m == 4 || m == 6 || m == 7 || m == kCompass || m == kM4g || m == kNdofFmcOff ||
+         m == kNdof;
 }
 bool uses_gyro(std::uint8_t m) noexcept {
-  return m == kImu || m == kNdofFmcOff || m == kNdof;
+  return m == 3 || m == 5 || m == 6 || m == 7 || m == kImu || m == kNdofFmcOff || m == kNdof;
 }
 
 // Table 3-6: 7 ms out of CONFIG, 19 ms into it. Between two operation modes
@@ -92,6 +121,54 @@ std::int16_t quantise(double v, double lsb_per_unit) noexcept {
   return static_cast<std::int16_t>(std::clamp(r, -32768.0, 32767.0));
 }
 
+void put_vector(std::array<std::uint8_t, 128>& regs, std::uint8_t at, const Eigen::Vector3d& v,
+                double lsb_per_unit) noexcept {
+  for (std::uint8_t i = 0; i < 3; ++i) {
+    put_le16(regs, static_cast<std::uint8_t>(at + 2 * i), quantise(v[i], lsb_per_unit));
+  }
+}
+
+void clear_vector(std::array<std::uint8_t, 128>& regs, std::uint8_t at) noexcept {
+  std::fill(regs.begin() + at, regs.begin() + at + 6, 0);
+}
+
+// The earth frame of the fusion output (section 3.6.5; Table 3-13, and the
+// heading reference of section 3.4's default placement): X east, Y magnetic
+// north, Z up against gravity. The simulator's world is Y up; its +X
+// points at heading h (clockwise from magnetic north, seen from above), so
+// world X -> (sin h, cos h, 0), world Y -> (0, 0, 1), world Z = X x Y ->
+// (cos h, -sin h, 0).
+Rotation earth_from_world(double world_x_heading_rad) noexcept {
+  const double sh = std::sin(world_x_heading_rad);
+  const double ch = std::cos(world_x_heading_rad);
+  Eigen::Matrix3d m;
+  m << sh, 0.0, ch,  //
+      ch, 0.0, -sh,  //
+      0.0, 1.0, 0.0;
+  return Rotation::from_unit(Eigen::Quaterniond(m).normalized());
+}
+
+// Euler angles of a fused orientation q (earth <- sensor), section 3.6.5.4
+// with the conventions of Table 3-13. The datasheet gives the ranges and
+// the senses, not the sequence: taken as q = Rz(yaw) Ry(roll) Rx(pitch)
+// (the table's heading, roll and pitch ranges: 0..360, +-90, +-180), with
+// "clockwise" seen from the positive end of each axis. Heading turns
+// clockwise seen from above, so heading = -yaw, wrapped to [0, 360) deg;
+// pitch decreases turning clockwise in the Android format (UNIT_SEL bit 7,
+// the reset value) and increases in the Windows format; roll is the same
+// in both. Returns heading, roll, pitch in radians.
+Eigen::Vector3d bno055_euler_rad(const Rotation& q, bool android) noexcept {
+  const Eigen::Matrix3d m = q.matrix();
+  const double yaw = std::atan2(m(1, 0), m(0, 0));
+  const double roll = std::asin(std::clamp(-m(2, 0), -1.0, 1.0));
+  const double pitch = std::atan2(m(2, 1), m(2, 2));
+  double heading = -yaw;
+  if (heading < 0.0) {
+    heading += 2.0 * std::numbers::pi;
+  }
+  return {heading, roll, android ? pitch : -pitch};
+}
+
 Error config_error(ErrorCode code, const std::string& what) {
   return Error{code, "simulated BNO055: " + what};
 }
@@ -112,7 +189,7 @@ Status check_range(double v, double lo, double hi, bool open_low, const char* na
 }  // namespace
 
 Status Bno055Device::check(const Bno055DeviceConfig& c) {
-  const std::array<Status, 10> checks{
+  const std::array<Status, 13> checks{
       check_range(c.faults.noise_deg_rms, 0.0, 45.0, false, "faults.noise_deg_rms"),
       check_range(c.faults.overrun_rate, 0.0, 1.0, false, "faults.overrun_rate"),
       check_range(c.rest_jitter_deg_rms, 0.0, 45.0, false, "rest_jitter_deg_rms"),
@@ -122,6 +199,9 @@ Status Bno055Device::check(const Bno055DeviceConfig& c) {
       check_range(c.acc_calibrated_after_s, 0.0, 3600.0, true, "acc_calibrated_after_s"),
       check_range(c.mag_calibrated_after_s, 0.0, 3600.0, true, "mag_calibrated_after_s"),
       check_range(c.restored_calibrated_after_s, 0.0, 3600.0, true, "restored_calibrated_after_s"),
+      check_range(c.world_x_heading_deg, 0.0, 360.0, false, "world_x_heading_deg"),
+      check_range(c.mag_field_uT, 0.0, 1000.0, true, "mag_field_uT"),
+      check_range(c.mag_inclination_deg, -90.0, 90.0, false, "mag_inclination_deg"),
       c.faults.overrun_every_nth_read && *c.faults.overrun_every_nth_read == 0
           ? Status(config_error(ErrorCode::out_of_range,
                                 "faults.overrun_every_nth_read must be at least 1"))
@@ -146,6 +226,13 @@ Bno055Device::Bno055Device(SimImu& imu, const Bno055DeviceConfig& config)
                     &config_.mag_calibrated_after_s, &config_.restored_calibrated_after_s}) {
     *t = clamp(*t, 1e-3, 3600.0);
   }
+  config_.world_x_heading_deg = clamp(config_.world_x_heading_deg, 0.0, 360.0);
+  config_.mag_field_uT = clamp(config_.mag_field_uT, 1e-3, 1000.0);
+  config_.mag_inclination_deg = clamp(config_.mag_inclination_deg, -90.0, 90.0);
+  q_earth_world_ = earth_from_world(deg_to_rad(config_.world_x_heading_deg));
+  // The field points north and down by the inclination (Z is up).
+  const double incl = deg_to_rad(config_.mag_inclination_deg);
+  mag_earth_uT_ = config_.mag_field_uT * Eigen::Vector3d(0.0, std::cos(incl), -std::sin(incl));
   set_faults(config.faults);
   reset_registers();
 }
@@ -271,11 +358,11 @@ void Bno055Device::advance(double t_s) {
   if (is_fusion(mode_)) {
     fusion_time_s_ += t_s - now_s_;
     update_calibration();
-    if (t_s >= next_fusion_s_) {
-      update_fusion();
-      const double steps = std::floor((t_s - next_fusion_s_) / kFusionPeriod_s) + 1.0;
-      next_fusion_s_ += steps * kFusionPeriod_s;
-    }
+  }
+  if (mode_ != kConfigMode && t_s >= next_fusion_s_) {
+    update_outputs();
+    const double steps = std::floor((t_s - next_fusion_s_) / kFusionPeriod_s) + 1.0;
+    next_fusion_s_ += steps * kFusionPeriod_s;
   }
   now_s_ = t_s;
 }
@@ -292,9 +379,10 @@ void Bno055Device::apply_mode(std::uint8_t mode, double t_s) {
   }
   page0_[kSysStatus] = is_fusion(mode) ? 5 : 6;
   next_fusion_s_ = t_s + kFusionPeriod_s;
-  page0_[kTemp] = static_cast<std::uint8_t>((page0_[kUnitSel] & 0x10U) != 0
-                                                ? std::lround(kTemperature_c * 9.0 / 5.0 + 32.0)
-                                                : std::lround(kTemperature_c));
+  // Section 3.6.5.8, Table 3-37: 1 LSB = 1 deg C, or 2 deg F.
+  page0_[kTemp] = static_cast<std::uint8_t>(
+      (page0_[kUnitSel] & kUnitTempF) != 0 ? std::lround((kTemperature_c * 9.0 / 5.0 + 32.0) / 2.0)
+                                           : std::lround(kTemperature_c));
 }
 
 void Bno055Device::update_calibration() {
@@ -337,8 +425,15 @@ Rotation Bno055Device::draw_noise() {
   return Rotation::from_unit_axis_angle(v / angle, angle);
 }
 
-// Sections 3.6.5.4 (Euler) and 3.6.5.5 (quaternion output).
-void Bno055Device::update_fusion() {
+// The data registers at each 100 Hz update, in the remapped axes (section
+// 3.4) and the units UNIT_SEL picks (3.6.1): ACC, MAG, GYR (3.6.5.1-3) of
+// the sensors the mode runs (Table 3-5), and in fusion modes EUL (3.6.5.4),
+// QUA (3.6.5.5), LIA (3.6.5.6) and GRV (3.6.5.7). They are consistent with
+// the orientation the chip reports (q, earth <- remapped, with the device's
+// noise): GRV = q^-1 (0, 0, g), LIA = q^-1 a_earth (the sensor's true
+// linear acceleration), ACC = LIA + GRV (so LIA = ACC - GRV, as the fusion
+// defines them), MAG = q^-1 m_earth, GYR = the true angular rate.
+void Bno055Device::update_outputs() {
   if (faults_.frozen) {
     return;
   }
@@ -347,25 +442,52 @@ void Bno055Device::update_fusion() {
     return;  // no sample yet (or the SimImu is faulted): the output holds
   }
   ++counters_.fusion_updates;
-  const Rotation q = s->q_world_imu * draw_noise() * q_chip_remapped_;
-  constexpr double kLsb = 16384.0;
-  q_raw_ = {quantise(q.w(), kLsb), quantise(q.x(), kLsb), quantise(q.y(), kLsb),
-            quantise(q.z(), kLsb)};
+  const Rotation q = q_earth_world_ * s->q_world_imu * draw_noise() * q_chip_remapped_;
+  const ImuMotion motion = imu_.motion_at(imu_.measured_s(s->t_s));
+  const Rotation q_remapped_earth = q.inverse();
+  const std::uint8_t units = page0_[kUnitSel];
+
+  const Eigen::Vector3d grv = q_remapped_earth * Eigen::Vector3d(0.0, 0.0, kStandardGravity_m_s2);
+  const Eigen::Vector3d lia = q_remapped_earth * (q_earth_world_ * motion.accel_world_m_s2);
+  const double acc_lsb =
+      (units & kUnitAccMg) != 0 ? 1000.0 / kStandardGravity_m_s2 : kAccLsbPerMps2;
+  const double gyr_lsb =
+      (units & kUnitGyrRps) != 0 ? kGyrLsbPerRps : kGyrLsbPerDps * 180.0 / std::numbers::pi;
+  if (uses_acc(mode_)) {
+    put_vector(page0_, kAcc, lia + grv, acc_lsb);
+  } else {
+    clear_vector(page0_, kAcc);
+  }
+  if (uses_mag(mode_)) {
+    put_vector(page0_, kMag, q_remapped_earth * mag_earth_uT_, kMagLsbPerUt);
+  } else {
+    clear_vector(page0_, kMag);
+  }
+  if (uses_gyro(mode_)) {
+    put_vector(page0_, kGyr, q_chip_remapped_.inverse() * motion.omega_imu_rad_s, gyr_lsb);
+  } else {
+    clear_vector(page0_, kGyr);
+  }
+  if (!is_fusion(mode_)) {
+    return;  // fusion data reads zero (3.6.5.4-3.6.5.7: fusion modes only)
+  }
+  put_vector(page0_, kLia, lia, acc_lsb);
+  put_vector(page0_, kGrv, grv, acc_lsb);
+  q_raw_ = {quantise(q.w(), kQuaLsb), quantise(q.x(), kQuaLsb), quantise(q.y(), kQuaLsb),
+            quantise(q.z(), kQuaLsb)};
   for (std::size_t i = 0; i < 4; ++i) {
     put_le16(page0_, static_cast<std::uint8_t>(kQua + 2 * i), q_raw_[i]);
   }
-  const Eigen::Matrix3d m = q.matrix();
-  double heading = std::atan2(m(1, 0), m(0, 0));
-  if (heading < 0.0) {
-    heading += 2.0 * std::numbers::pi;
+  const Eigen::Vector3d eul = bno055_euler_rad(q, (units & kUnitAndroid) != 0);
+  const bool radians = (units & kUnitEulRad) != 0;
+  const double lsb = radians ? kEulLsbPerRad : kEulLsbPerDeg * 180.0 / std::numbers::pi;
+  std::int16_t heading = quantise(eul[0], lsb);
+  if (static_cast<double>(heading) / lsb >= 2.0 * std::numbers::pi) {
+    heading = 0;  // 359.97 deg rounds to 360.0: the range is [0, 360)
   }
-  const double roll = std::asin(std::clamp(-m(2, 0), -1.0, 1.0));
-  const double pitch = std::atan2(m(2, 1), m(2, 2));
-  const bool radians = (page0_[kUnitSel] & 0x04U) != 0;
-  const double lsb = radians ? 900.0 : 16.0 * 180.0 / std::numbers::pi;
-  put_le16(page0_, kEul, quantise(heading, lsb));
-  put_le16(page0_, kEul + 2, quantise(roll, lsb));
-  put_le16(page0_, kEul + 4, quantise(pitch, lsb));
+  put_le16(page0_, kEul, heading);
+  put_le16(page0_, kEul + 2, quantise(eul[1], lsb));
+  put_le16(page0_, kEul + 4, quantise(eul[2], lsb));
 }
 
 // Section 3.4: remapped axis i = sign_i * chip axis (config field i).
@@ -498,7 +620,16 @@ void Bno055Device::complete_read(ReplySink& out) {
     reply_status(kBusOverRun, out);
     return;
   }
-  if (reg_ + length_ > 128 || access(page_, reg_) == Access::reserved) {
+  // One rule for reserved registers, single reads and spanning ones alike
+  // (the datasheet is silent): a read that touches any is refused with
+  // 04 invalid address and returns nothing. Stricter than any chip can be,
+  // so a driver that passes here never depends on what a reserved
+  // register holds. Writes follow the same rule (complete_write).
+  bool reserved = reg_ + length_ > 128;
+  for (std::size_t i = 0; i < length_ && !reserved; ++i) {
+    reserved = access(page_, static_cast<std::uint8_t>(reg_ + i)) == Access::reserved;
+  }
+  if (reserved) {
     reply_status(kInvalidAddress, out);
     return;
   }

@@ -33,6 +33,19 @@
 // same sample until the next one arrives), nullopt before the first (at
 // t_start + 1 / rate + latency_s) and while faulted.
 //
+// motion_at(m) is the true motion behind the samples (no noise, drift or
+// mounting error beyond q_mount_error): the angular velocity of the
+// sensor in its own coordinates, omega_imu = q_imu_body * omega_body with
+// omega_body = log(Q(a)^-1 Q(b)) / (b - a), and the linear acceleration of
+// its location p(t) = Q(t) p_humerus_imu_m (the rig's; the glenohumeral
+// centre fixed at the thorax origin) in world coordinates, q_world_thorax
+// (p(b) - 2 p(c) + p(a)) / h^2, where Q = q_thorax_humerus_at, h =
+// kImuDifferenceStep_s and [a, b] = [c - h, c + h] is centred on m but
+// moved back to end at the clock's now at the latest (the model cannot look
+// ahead). The thorax sensor does not move: both zero. A simulated device
+// that reports rates and accelerations with the orientation (the BNO055)
+// reads it.
+//
 // Threading: single-threaded use, like the bus the model reads. Execution
 // context: the factories are setup-time (they validate and allocate); every
 // other member is noexcept, allocation-free and lock-free (real-time safe;
@@ -53,6 +66,16 @@
 #include "swingspin/sim/shoulder_model.hpp"
 
 namespace swingspin::sim {
+
+/// Half-width of motion_at()'s differences (s).
+inline constexpr double kImuDifferenceStep_s = 1e-3;
+
+/// The true motion of a sensor (motion_at()).
+struct ImuMotion {
+  Eigen::Vector3d omega_imu_rad_s = Eigen::Vector3d::Zero();  ///< sensor coordinates
+  Eigen::Vector3d accel_world_m_s2 =
+      Eigen::Vector3d::Zero();  ///< world coordinates, gravity excluded
+};
 
 /// The sensor's parameters. The defaults are an ideal sensor at 100 Hz.
 struct SimImuConfig {
@@ -99,6 +122,14 @@ class SimImu final : public OrientationSensor {
   bool inject_fault(DeviceFault fault) noexcept;
   void clear_fault() noexcept { fault_ = DeviceFault::none; }
 
+  /// The true motion at measurement time t_s (see above). t_s must lie
+  /// within the servo bus's history (the model clamps times outside it).
+  [[nodiscard]] ImuMotion motion_at(double t_s) const noexcept;
+  /// When the sample that arrives at t_s was measured (t_s - latency_s).
+  [[nodiscard]] double measured_s(double arrival_t_s) const noexcept {
+    return arrival_t_s - config_.latency_s;
+  }
+
   [[nodiscard]] double period_s() const noexcept { return period_s_; }
   [[nodiscard]] const SimImuConfig& config() const noexcept { return config_; }
 
@@ -112,7 +143,8 @@ class SimImu final : public OrientationSensor {
 
   const ShoulderModel* model_;  ///< null for the thorax sensor
   const Clock& clock_;
-  Rotation q_body_imu_;  ///< nominal mounting composed with the mounting error
+  Rotation q_body_imu_;           ///< nominal mounting composed with the mounting error
+  Eigen::Vector3d p_body_imu_m_;  ///< the sensor's location (humerus coordinates)
   SimImuConfig config_;
   Eigen::Vector3d drift_axis_world_;
   double t_start_s_;

@@ -10,19 +10,23 @@
 // What it does:
 //  - Requests `AA 00 reg len data` (write) and `AA 01 reg len` (read); replies
 //    `EE 01` (write success), `BB len data`, or `EE status`: 04 invalid address
-//    (a reserved register, or a range past 0x7F; a read may span reserved
-//    registers inside the map, which read 0), 05 write disabled (a read-only
-//    register), 03 write fail (a configuration register written outside
-//    CONFIG mode, an OPR_MODE value above 0x0C, a PAGE_ID above 1; the
-//    datasheet names no status for these: this is the simulation's choice),
-//    06 wrong start byte (first byte not AA, or a command byte other than
-//    00/01), 08 max length (len > 128), 09 min length (len 0), 0A receive
-//    character timeout (a request stalled mid-packet for longer than
-//    char_timeout_s: 10 ms by default, an assumption, the datasheet gives no
-//    figure), 07 bus over-run (injected, and for any request while a mode
-//    switch is in progress: the chip is busy). After a 06 or 08 the rest of
-//    the garbled burst is discarded until the line has been quiet for
-//    char_timeout_s (one error reply per burst, not one per byte).
+//    (a range past 0x7F, or one that touches a reserved register: the
+//    datasheet is silent on reserved registers, so the simulation takes one
+//    rule for reads and writes, single and spanning alike: any reserved
+//    register in the range refuses the whole request; stricter than a chip
+//    can be, so a driver that passes never depends on what one holds), 05
+//    write disabled (a read-only register), 03 write fail (a configuration
+//    register written outside CONFIG mode, an OPR_MODE value above 0x0C, a
+//    PAGE_ID above 1; the datasheet names no status for these: this is the
+//    simulation's choice), 06 wrong start byte (first byte not AA, or a
+//    command byte other than 00/01), 08 max length (len > 128), 09 min
+//    length (len 0), 0A receive character timeout (a request stalled
+//    mid-packet for longer than char_timeout_s: 10 ms by default, an
+//    assumption, the datasheet gives no figure), 07 bus over-run (injected,
+//    and for any request while a mode switch is in progress: the chip is
+//    busy). After a 06 or 08 the rest of the garbled burst is discarded
+//    until the line has been quiet for char_timeout_s (one error reply per
+//    burst, not one per byte).
 //  - Writes are atomic: a request with any bad register changes nothing.
 //    An AXIS_MAP_CONFIG that assigns one axis twice is ignored with EE 01, as
 //    section 3.4 says the chip does.
@@ -36,15 +40,40 @@
 //    and SYS_STATUS is 0 (idle); in a fusion mode (IMU, COMPASS, M4G,
 //    NDOF_FMC_OFF, NDOF) SYS_STATUS is 5 and the fusion output is updated at
 //    100 Hz from the SimImu; non-fusion modes report 6 and zero fusion data.
-//  - Fusion output: q = q_world_imu (the SimImu's newest sample: the rig's
-//    mounting and the SimImu's own errors) * N * q_chip_remapped, N a rotation
-//    vector of three gaussian components of sqrt(rest_jitter^2 + noise^2)
-//    deg rms, quantised to 2^-14 (QUA 0x20..0x27). EUL (0x1A..0x1F) holds the
-//    z-y-x decomposition of q: heading (about z, [0, 360) deg), roll (about y,
-//    +-90), pitch (about x, +-180), right-handed, in 1/16 deg or 1/900 rad per
-//    UNIT_SEL bit 2 (the datasheet gives ranges, not senses: the simulation's
-//    convention). TEMP reads 23 (deg C; 73 with UNIT_SEL bit 4, deg F).
-//    Raw sensor data (ACC, MAG, GYR, LIA, GRV) reads zero: not modelled.
+//  - The earth frame (section 3.6.5, Table 3-13; 3.4's default placement
+//    has heading 0 with the chip's +Y to magnetic north): the fused
+//    orientation is relative to the earth, X east, Y magnetic north, Z up
+//    against gravity. The SimImu reports in the simulator's world (Y up,
+//    the thorax's frame by default); the device turns it into the earth
+//    frame with world +X at heading world_x_heading_deg (clockwise from
+//    north; default 90, east: where swingspin's uncalibrated readout puts a
+//    Z-up sensor's thorax forward, as it would for a real subject facing
+//    east; a subject facing elsewhere needs the heading calibration, as on
+//    hardware). So the arm hanging with the chip's +Y up the humerus reads
+//    pitch or roll about 90 deg, as a real chip does, not a chip lying flat.
+//  - Fusion output: q = q_earth_world * q_world_imu (the SimImu's newest
+//    sample: the rig's mounting and the SimImu's own errors) * N *
+//    q_chip_remapped, N a rotation vector of three gaussian components of
+//    sqrt(rest_jitter^2 + noise^2) deg rms, quantised to 2^-14 (QUA
+//    0x20..0x27, 3.6.5.5). EUL (0x1A..0x1F, 3.6.5.4) per Table 3-13: heading
+//    increasing clockwise seen from above, in [0, 360) deg (a value that
+//    rounds to 360 reads 0), roll +-90 and pitch +-180, pitch's sense
+//    following UNIT_SEL bit 7 (Android, the reset value, or Windows); the
+//    table gives ranges and senses, not the sequence: taken as q = Rz(-heading)
+//    Ry(roll) Rx(pitch) (the simulation's reading). 1/16 deg or 1/900 rad per
+//    UNIT_SEL bit 2.
+//  - The raw and derived data (3.6.5.1-3.6.5.7), updated with the fusion
+//    output at 100 Hz in every operation mode, in the remapped axes and the
+//    units UNIT_SEL picks (Table 3-11: acceleration 1 m/s^2 = 100 LSB or
+//    1 mg = 1 LSB, field 1 uT = 16 LSB, rate 1 dps = 16 LSB or 1 rps = 900
+//    LSB): ACC, MAG and GYR of the sensors the mode runs (Table 3-5; zero
+//    for the others), LIA and GRV in fusion modes only. They agree with the
+//    reported orientation q: GRV = q^-1 (0, 0, 9.80665), LIA = q^-1 times
+//    the sensor's true linear acceleration (SimImu::motion_at), ACC = LIA +
+//    GRV, MAG = q^-1 of a field of mag_field_uT to the north inclined
+//    mag_inclination_deg below the horizontal (assumed figures), GYR the
+//    true angular rate. TEMP reads 23 deg C, 1 LSB = 1 deg C or 2 deg F
+//    (Table 3-37: 37 with UNIT_SEL bit 4).
 //  - CALIB_STAT: each sensor in use rises 0 -> 3 over its calibration time
 //    while a fusion mode runs (level n after n/3 of it; mag only in modes that
 //    use it; sys = the lowest of those in use), all within
@@ -68,6 +97,8 @@
 #include <random>
 #include <string_view>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "swingspin/core/result.hpp"
 #include "swingspin/core/rotation.hpp"
@@ -107,6 +138,13 @@ struct Bno055DeviceConfig {
                                                0x4B, 0x01, 0x9C, 0xFF, 0x30, 0x02,  // mag
                                                0xFE, 0xFF, 0x01, 0x00, 0x00, 0x00,  // gyr
                                                0xE8, 0x03, 0x2C, 0x03};             // radii
+  /// Where the simulator's world +X points, clockwise from magnetic north
+  /// seen from above, [0, 360] deg (see above; 90: east).
+  double world_x_heading_deg = 90.0;
+  /// The earth's field (assumed figures, mid-latitude): (0, 1000] uT, and
+  /// its inclination below the horizontal, [-90, 90] deg.
+  double mag_field_uT = 50.0;
+  double mag_inclination_deg = 60.0;
   std::uint64_t seed = 1;  ///< noise and over-run draws (std::mt19937_64)
 };
 
@@ -118,7 +156,7 @@ class Bno055Device final : public WireDevice {
     std::uint64_t reads = 0;     ///< complete read requests
     std::uint64_t writes = 0;    ///< complete write requests
     std::uint64_t overruns_injected = 0;
-    std::uint64_t fusion_updates = 0;
+    std::uint64_t fusion_updates = 0;  ///< output updates (any operation mode)
     /// Replies per status byte (index: the status, 0x01..0x0A).
     std::array<std::uint64_t, 11> status_replies{};
   };
@@ -140,8 +178,8 @@ class Bno055Device final : public WireDevice {
   [[nodiscard]] const Bno055DeviceFaults& faults() const noexcept { return faults_; }
 
   // Inspection --------------------------------------------------------------
-  /// A register's value as a read would give it now (page 0 or 1); 0 for a
-  /// reserved one.
+  /// A register's value now (page 0 or 1); 0 for a reserved one (which a
+  /// read refuses).
   [[nodiscard]] std::uint8_t register_value(int page, std::uint8_t reg) const noexcept;
   /// The 22 profile bytes (0x55..0x6A).
   [[nodiscard]] std::array<std::uint8_t, 22> profile() const noexcept;
@@ -158,7 +196,7 @@ class Bno055Device final : public WireDevice {
 
   void advance(double t_s);
   void apply_mode(std::uint8_t mode, double t_s);
-  void update_fusion();
+  void update_outputs();
   void update_calibration();
   void reset_registers();
   void recompute_remap();
@@ -184,6 +222,8 @@ class Bno055Device final : public WireDevice {
   std::optional<double> switch_done_s_;
   std::optional<double> boot_done_s_;
   Rotation q_chip_remapped_ = Rotation::identity();
+  Rotation q_earth_world_ = Rotation::identity();
+  Eigen::Vector3d mag_earth_uT_ = Eigen::Vector3d::Zero();
   std::array<std::int16_t, 4> q_raw_{};
 
   double now_s_ = 0.0;
