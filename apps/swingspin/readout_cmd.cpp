@@ -590,8 +590,8 @@ void add_source_options(CLI::App* sub, SourceOptions& o, bool calibrating) {
           ->expected(0, 1);
   sub->add_option("--world-up", o.world_up,
                   "The axis of the sensor's world that points up: y, z or auto (y for the "
-                  "simulated rig and for a device on a pseudo-terminal, i.e. `swingspin sim`; z "
-                  "for a real BNO055 or HID sensor)")
+                  "simulated rig and the bridge; z for a BNO055, real or `swingspin sim`'s, and "
+                  "a HID sensor)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "y", "z"}));
   sub->add_option("--baud", o.baud,

@@ -524,11 +524,10 @@ SourceStatus SimulatedSource::status() const {
 
 // --- devices -------------------------------------------------------------------------
 
-Eigen::Vector3d device_up(const DeviceSourceOptions& o, bool simulated_device) {
-  if (o.up_world) {
-    return *o.up_world;
-  }
-  return simulated_device ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+Eigen::Vector3d device_up(const DeviceSourceOptions& o) {
+  // A fused sensor's world is the earth's, Z up, whatever port it is on: a
+  // simulated BNO055 on a pseudo-terminal reports it as a real one does.
+  return o.up_world ? *o.up_world : Eigen::Vector3d::UnitZ();
 }
 
 /// Opens the serial port (at open, and again at every reconnect).
@@ -629,11 +628,9 @@ Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& po
   s->sensor_ = std::move(sensor).value();
   s->port_ = port;
   s->q_remapped_chip_ = drivers::bno055::remap_rotation(bo.axis_remap).inverse();
-  const bool simulated = drivers::is_pty_slave(port);
-  s->up_ = device_up(o, simulated);
+  s->up_ = device_up(o);
   s->description_ = "BNO055 on " + port + " (" + o.bno055_mode + ", " +
-                    format("%.0f Hz", bo.sample_rate_hz) + ", world " + up_name(s->up_) +
-                    (simulated && !o.up_world ? ": a simulated device" : "");
+                    format("%.0f Hz", bo.sample_rate_hz) + ", world " + up_name(s->up_);
   if (!o.bno055_placement.empty()) {
     s->description_ += "; placement " + o.bno055_placement + " (remap " +
                        drivers::bno055::format_axis_remap(bo.axis_remap) +
@@ -760,7 +757,7 @@ Result<std::unique_ptr<SampleSource>> HidSource::create(const std::string& path_
     return Error{sensor.error().code, "HID sensor " + path + ": " + sensor.error().message};
   }
   s->sensor_ = std::move(sensor).value();
-  s->up_ = device_up(o, false);
+  s->up_ = device_up(o);
   s->description_ = "HID orientation sensor " + path +
                     format(" (%.0f Hz, world ", 1.0 / s->sensor_->period_s()) + up_name(s->up_) +
                     ")";

@@ -27,11 +27,11 @@
 // stale.
 //
 // World frames. A sample's q_world_imu maps sensor coordinates into the
-// sensor's world. The simulated sensors (also behind `swingspin sim`'s
-// BNO055, whose fusion output is the simulated sensor's) report in the
-// simulator's world, Y up; a real BNO055 or HID sensor reports Z up. The
-// source says which (up_world()); `auto` picks Y for the simulated rig and
-// for a device on a pseudo-terminal (a simulated device), Z otherwise.
+// sensor's world. The in-process simulated sensors report in the
+// simulator's world, Y up; a BNO055 (real, or `swingspin sim`'s, which
+// reports the earth frame as the chip does) or a HID sensor reports Z up.
+// The source says which (up_world()); `auto` picks Y for the simulated rig
+// and the bridge (swingspin's AHRS), Z for a BNO055 or HID sensor.
 //
 // The rig file. Which sensor a command opens, and how, comes from the
 // command line and the rig file's [devices.sensor] together

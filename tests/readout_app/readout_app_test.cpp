@@ -350,7 +350,9 @@ TEST(DeviceSources, ASimulatedBno055OnAPseudoTerminalShowsTheRigPose) {
   ASSERT_TRUE(wire.start().ok());
   auto source = open_bno055_source(wire.slave_path(*id), {});
   ASSERT_TRUE(source.has_value()) << source.error().message;
-  EXPECT_EQ((*source)->up_world(), Eigen::Vector3d::UnitY());  // a pty: a simulated device
+  // The simulated chip reports the earth frame (Z up) as a real one does:
+  // the source takes it as it would on hardware, whatever the port.
+  EXPECT_EQ((*source)->up_world(), Eigen::Vector3d::UnitZ());
   ReadoutPipeline pipeline(nominal_mounting(rig, (*source)->up_world(), false));
   const Collected c = collect(**source, pipeline, 0.6);
   const Rotation truth = wire.with_rig([](sim::SimRig& r) { return r.model().q_thorax_humerus(); });
@@ -368,6 +370,60 @@ TEST(DeviceSources, ASimulatedBno055OnAPseudoTerminalShowsTheRigPose) {
   EXPECT_NEAR(last.isb.elevation_rad, 90 * kDeg, 1.0 * kDeg);
   EXPECT_FALSE((*source)->status().stale);
   EXPECT_EQ((*source)->status().sensor_calibration.has_value(), true);
+}
+
+// The same chain with the simulated subject facing magnetic north instead
+// of east: the uncalibrated readout (whose Z-up thorax faces east) is off by
+// the quarter turn, exactly as with a real chip, and a mounting that knows
+// the subject's heading (what the heading calibration finds) is right again.
+TEST(DeviceSources, ASimulatedSubjectFacingElsewhereNeedsTheHeadingAsOnHardware) {
+  const RigDescription rig = gimbal();
+  auto sim_rig = sim::SimRig::create(rig, {});
+  ASSERT_TRUE(sim_rig.has_value()) << sim_rig.error().message;
+  auto server = sim::wire::WireServer::create(std::move(sim_rig).value(), {});
+  ASSERT_TRUE(server.has_value()) << server.error().message;
+  sim::wire::WireServer& wire = **server;
+  sim::wire::Bno055DeviceConfig config;
+  config.world_x_heading_deg = 0.0;  // the thorax's forward to magnetic north
+  auto id = wire.add_device(std::make_unique<sim::wire::Bno055Device>(wire.rig().imu(), config));
+  ASSERT_TRUE(id.has_value()) << id.error().message;
+  wire.with_rig([&](sim::SimRig& r) {
+    std::array<double, 3> units{};
+    const std::array<double, 3> joints{90 * kDeg, -90 * kDeg, -90 * kDeg};  // forward flexion
+    for (std::size_t j = 0; j < 3; ++j) {
+      units[j] = r.rig().joints[j].servo.to_units(joints[j]);
+    }
+    EXPECT_TRUE(r.bus().activate(units));
+    return 0;
+  });
+  ASSERT_TRUE(wire.start().ok());
+  auto source = open_bno055_source(wire.slave_path(*id), {});
+  ASSERT_TRUE(source.has_value()) << source.error().message;
+  ASSERT_EQ((*source)->up_world(), Eigen::Vector3d::UnitZ());
+  ReadoutPipeline nominal(nominal_mounting(rig, (*source)->up_world(), false));
+  // The thorax facing north in the earth frame (X east, Y north, Z up):
+  // its X forward -> north, Y up -> up, Z right -> east.
+  SensorMounting facing_north = nominal_mounting(rig, (*source)->up_world(), false);
+  Eigen::Matrix3d m;
+  m.col(0) = Eigen::Vector3d(0.0, 1.0, 0.0);
+  m.col(1) = Eigen::Vector3d(0.0, 0.0, 1.0);
+  m.col(2) = Eigen::Vector3d(1.0, 0.0, 0.0);
+  facing_north.q_world_thorax = Rotation::from_matrix(m).value();
+  ReadoutPipeline known_heading(facing_north);
+  const Collected c = collect(**source, nominal, 0.6);
+  const Rotation truth = wire.with_rig([](sim::SimRig& r) { return r.model().q_thorax_humerus(); });
+  ASSERT_GT(c.samples.size(), 20U);
+  const SourceSample& last = c.samples.back();
+  const AnatomicalReadout wrong = c.readouts.back();
+  const AnatomicalReadout right =
+      known_heading.update({last.t_s, last.q_world_imu, last.q_world_thorax_imu});
+  wire.stop();
+  // Off by the subject's quarter turn (a rotation of 90 deg, conjugated by
+  // the pose: its angle stays 90).
+  EXPECT_NEAR(wrong.q_thorax_humerus.angular_distance_rad(truth), 90 * kDeg, 1.0 * kDeg);
+  EXPECT_LT(right.q_thorax_humerus.angular_distance_rad(truth), 0.5 * kDeg);
+  EXPECT_NEAR(right.isb.plane_rad, 90 * kDeg, 1.0 * kDeg);
+  EXPECT_NEAR(right.isb.elevation_rad, 90 * kDeg, 1.0 * kDeg);
 }
 
 // --- pieces ----------------------------------------------------------------------------
