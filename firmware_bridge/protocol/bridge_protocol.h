@@ -107,6 +107,9 @@ constexpr uint8_t kBadValue = 4;         ///< a field outside its documented ran
 constexpr uint8_t kRefusedEstop = 5;     ///< e-stop latched: clear it first
 constexpr uint8_t kRefusedFailsafe = 6;  ///< failsafe latched: clear it first
 constexpr uint8_t kUnknownType = 7;
+/// A stop command (Estop, OutputsOff) with a payload: acted on all the same
+/// (a stop is never dropped), the wrong length counted (firmware 1.1).
+constexpr uint8_t kStoppedBadLength = 8;
 }  // namespace result
 
 /// Status flags (Status::flags bits).

@@ -50,7 +50,7 @@ static_assert(kChannels <= swingspin::bridge::kMaxChannels, "too many channels")
 
 /// Firmware version reported in Hello.
 constexpr uint8_t kFwMajor = 1;
-constexpr uint8_t kFwMinor = 0;
+constexpr uint8_t kFwMinor = 1;  // 1.1: Ack result stopped_bad_length
 
 }  // namespace fw
 

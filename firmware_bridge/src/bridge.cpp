@@ -150,11 +150,22 @@ void send_status() {
   g_last_status_us = now;
 }
 
+/// The length rule (PROTOCOL.md, "Framing"): a payload of the wrong length
+/// is not acted on, is counted and is answered bad_length.
+void bad_length() {
+  inc(&g_bad_messages);
+  ack(bp::result::kBadLength);
+}
+
 void on_set_pulses() {
   bp::SetPulses m;
+  if (g_frame.len >= 2 && g_frame.len == 2U + 2U * g_frame.payload[1] &&
+      (g_frame.payload[1] == 0 || g_frame.payload[1] > bp::kMaxChannels)) {
+    ack(bp::result::kBadValue);  // the length fits its count: the count is out of range
+    return;
+  }
   if (!bp::parse_set_pulses(g_frame, &m)) {
-    inc(&g_bad_messages);
-    ack(bp::result::kBadLength);
+    bad_length();
     return;
   }
   if (static_cast<uint16_t>(m.first) + m.count > kChannels) {
@@ -181,8 +192,7 @@ void on_set_pulses() {
 void on_set_limits() {
   bp::SetLimits m;
   if (!bp::parse_set_limits(g_frame, &m)) {
-    inc(&g_bad_messages);
-    ack(bp::result::kBadLength);
+    bad_length();
     return;
   }
   if (m.channel >= kChannels) {
@@ -206,8 +216,7 @@ void on_set_limits() {
 void on_set_config() {
   bp::Config c;
   if (g_frame.len != 7) {
-    inc(&g_bad_messages);
-    ack(bp::result::kBadLength);
+    bad_length();
     return;
   }
   if (!bp::parse_config(g_frame, &c)) {
@@ -230,8 +239,7 @@ void on_set_config() {
 void on_clear() {
   uint8_t what = 0;
   if (g_frame.len != 1) {
-    inc(&g_bad_messages);
-    ack(bp::result::kBadLength);
+    bad_length();
     return;
   }
   if (!bp::parse_clear(g_frame, &what)) {
@@ -266,6 +274,10 @@ void on_frame(uint32_t now_us) {
   const bool empty = g_frame.len == 0;
   switch (g_frame.type) {
     case bp::msg::kHelloRequest:
+      if (!empty) {
+        bad_length();
+        break;
+      }
       send_hello();
       break;
     case bp::msg::kSetPulses:
@@ -278,39 +290,54 @@ void on_frame(uint32_t now_us) {
       on_set_config();
       break;
     case bp::msg::kHeartbeat:
+      // Every valid frame was a heartbeat already (above).
       if (!empty) {
-        inc(&g_bad_messages);
-        ack(bp::result::kBadLength);
+        bad_length();
       }
       break;
     case bp::msg::kEstop:
-      // Acted on even with a stray payload: stopping is always safe.
+      // A stop is acted on whatever its length (stopping is always safe);
+      // a stray payload is counted and the Ack says it was acted on.
       g_estop = true;
       forget_commands();
       publish();
-      ack(empty ? bp::result::kOk : bp::result::kBadLength);
+      if (!empty) {
+        inc(&g_bad_messages);
+      }
+      ack(empty ? bp::result::kOk : bp::result::kStoppedBadLength);
       send_status();
       break;
     case bp::msg::kClear:
       on_clear();
       break;
     case bp::msg::kGetStatus:
+      if (!empty) {
+        bad_length();
+        break;
+      }
       send_status();
       break;
     case bp::msg::kOutputsOff:
       forget_commands();
       publish();
-      ack(empty ? bp::result::kOk : bp::result::kBadLength);
+      if (!empty) {
+        inc(&g_bad_messages);
+      }
+      ack(empty ? bp::result::kOk : bp::result::kStoppedBadLength);
       break;
     case bp::msg::kWatchdogSelftest:
-      if (bp::parse_watchdog_selftest(g_frame)) {
+      if (g_frame.len != 4) {
+        bad_length();
+      } else if (bp::parse_watchdog_selftest(g_frame)) {
         ack(bp::result::kOk);
         g_hang = true;
       } else {
-        ack(g_frame.len == 4 ? bp::result::kBadValue : bp::result::kBadLength);
+        ack(bp::result::kBadValue);
       }
       break;
     default:
+      // An unknown host type, or a board-to-host type (0x80..0xFF) sent by
+      // a host: not acted on, counted.
       inc(&g_bad_messages);
       ack(bp::result::kUnknownType);
       break;

@@ -25,6 +25,7 @@ if(_fw_available AND TARGET swingspin::firmware_sim)
     imu_test.cpp
     failsafe_test.cpp
     robustness_test.cpp
+    protocol_rules_test.cpp
     bridge_e2e_test.cpp
     pty_test.cpp)
   target_link_libraries(firmware_tests PRIVATE
