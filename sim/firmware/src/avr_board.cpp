@@ -38,6 +38,16 @@ constexpr std::size_t kUcsr0b = 0xC1;
 constexpr std::uint8_t kRxen0 = 1U << 4;
 // Bytes fed after one XON: the FIFO holds 64, and XON means it was empty.
 constexpr int kFeedPerXon = 48;
+// MCUSR lives at data address 0x54 on both MCUs (I/O 0x34); EXTRF is bit 1
+// (ATmega328P datasheet, Atmel-8271J, 11.9.1).
+constexpr std::size_t kMcusr = 0x54;
+constexpr std::uint8_t kExtrf = 1U << 1;
+// STK500 (Atmel AVR061): CRC_EOP ends a command; STK_INSYNC, STK_OK answer.
+constexpr std::uint8_t kStkCrcEop = 0x20;
+constexpr std::uint8_t kStkInsync = 0x14;
+constexpr std::uint8_t kStkOk = 0x10;
+// The USART's receive buffer: two bytes (ATmega328P datasheet, 20.7.4).
+constexpr std::size_t kUartFifo = 2;
 
 void quiet_logger(avr_t* /*avr*/, const int level, const char* format, va_list ap) {
   // simavr reports firmware faults (bad opcodes, stack overflows) as
@@ -165,6 +175,7 @@ bool AvrBoard::run_until_cycle(std::uint64_t target_cycle) {
   if (stopped()) {
     return false;
   }
+  run_bootloader(target_cycle);
   while (avr_->cycle < target_cycle) {
     const int state = avr_run(avr_);
     if (state == cpu_Done || state == cpu_Crashed) {
@@ -179,7 +190,99 @@ bool AvrBoard::run_until_cycle(std::uint64_t target_cycle) {
   return true;
 }
 
+void AvrBoard::external_reset(const Bootloader& bootloader) {
+  const std::uint64_t now = avr_->cycle;
+  avr_reset(avr_);
+  avr_->cycle = now;  // time goes on (avr_reset's own handling aside)
+  // The pins become inputs: a pulse in progress ends here.
+  for (const std::unique_ptr<PinWatch>& w : pins_) {
+    if (w->level) {
+      w->level = false;
+      if (w->on_change) {
+        w->on_change(false, now);
+      }
+    }
+  }
+  to_avr_.clear();
+  from_avr_.clear();
+  xon_ = false;
+  fed_since_xon_ = 0;
+  BootState b;
+  b.flash_end_cycle = now + cycles_of(bootloader.flash_s);
+  b.timeout_cycles = cycles_of(bootloader.timeout_s);
+  b.abort_cycles = cycles_of(bootloader.abort_s);
+  b.deadline_cycle = b.flash_end_cycle + b.timeout_cycles;
+  boot_ = b;
+  last_reset_s_ = time_s();
+  sketch_started_s_.reset();
+}
+
+void AvrBoard::bootloader_byte(std::uint8_t byte, std::uint64_t cycle) {
+  BootState& b = *boot_;
+  ++bootloader_bytes_;
+  switch (b.stk) {
+    case BootState::Stk::spinning:
+      return;  // it busy-waits for its watchdog: the UART is not read
+    case BootState::Stk::first:
+      b.deadline_cycle = cycle + b.timeout_cycles;  // every byte read restarts it
+      b.stk = BootState::Stk::eop;
+      return;
+    case BootState::Stk::eop:
+      if (byte == kStkCrcEop) {
+        b.deadline_cycle = cycle + b.timeout_cycles;
+        for (const std::uint8_t r : {kStkInsync, kStkOk}) {
+          from_avr_.push_back(r);
+          ++sent_;
+        }
+        b.stk = BootState::Stk::first;
+      } else {
+        b.deadline_cycle = cycle + b.abort_cycles;
+        b.stk = BootState::Stk::spinning;
+      }
+      return;
+  }
+}
+
+void AvrBoard::run_bootloader(std::uint64_t target_cycle) {
+  while (boot_ && avr_->cycle < target_cycle) {
+    BootState& b = *boot_;
+    if (avr_->cycle < b.flash_end_cycle) {
+      avr_->cycle = std::min(target_cycle, b.flash_end_cycle);  // held: nothing runs
+      if (avr_->cycle == b.flash_end_cycle) {
+        const std::vector<std::uint8_t> held = std::move(b.fifo);
+        b.fifo.clear();
+        for (const std::uint8_t byte : held) {
+          bootloader_byte(byte, b.flash_end_cycle);
+        }
+      }
+      continue;
+    }
+    if (avr_->cycle < b.deadline_cycle) {
+      avr_->cycle = std::min(target_cycle, b.deadline_cycle);
+      continue;
+    }
+    // The watchdog resets the chip and the bootloader starts the sketch.
+    avr_->data[kMcusr] = kExtrf;
+    boot_.reset();
+    sketch_started_s_ = time_s();
+  }
+}
+
 void AvrBoard::uart_write(std::span<const std::uint8_t> bytes) {
+  if (boot_) {
+    for (const std::uint8_t byte : bytes) {
+      if (avr_->cycle < boot_->flash_end_cycle) {
+        if (boot_->fifo.size() < kUartFifo) {
+          boot_->fifo.push_back(byte);
+        } else {
+          ++bootloader_bytes_;  // an overrun: lost
+        }
+      } else {
+        bootloader_byte(byte, avr_->cycle);
+      }
+    }
+    return;
+  }
   to_avr_.insert(to_avr_.end(), bytes.begin(), bytes.end());
   if (xon_) {
     feed_uart();

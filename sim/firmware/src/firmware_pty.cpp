@@ -1,6 +1,7 @@
 // FirmwarePtyServer and run_firmware_sim (firmware_pty.hpp).
 #include "swingspin/sim/firmware/firmware_pty.hpp"
 
+#include <sys/inotify.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -51,17 +52,61 @@ Result<std::unique_ptr<FirmwarePtyServer>> FirmwarePtyServer::open(
   }
   s->pty_ = std::move(pty).value();
   s->options_ = options;
+  // Opens and closes of the slave by hosts (the pty keeps its own keepalive
+  // open from before the watch, so that one is not counted).
+  s->inotify_fd_ = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+  if (s->inotify_fd_ < 0 || inotify_add_watch(s->inotify_fd_, s->pty_.slave_path().c_str(),
+                                              IN_OPEN | IN_CLOSE_WRITE | IN_CLOSE_NOWRITE) < 0) {
+    return io_error("inotify", s->pty_.slave_path());
+  }
   return s;
+}
+
+FirmwarePtyServer::~FirmwarePtyServer() {
+  if (inotify_fd_ >= 0) {
+    ::close(inotify_fd_);
+  }
+}
+
+bool FirmwarePtyServer::watch_opens() {
+  alignas(inotify_event) std::array<char, 4096> buf{};
+  bool reset = false;
+  for (;;) {
+    const ssize_t n = ::read(inotify_fd_, buf.data(), buf.size());
+    if (n <= 0) {
+      return reset;  // EAGAIN: no more events
+    }
+    for (ssize_t at = 0; at < n;) {
+      inotify_event e{};
+      std::memcpy(&e, buf.data() + at, sizeof e);
+      at += static_cast<ssize_t>(sizeof(inotify_event) + e.len);
+      if ((e.mask & IN_OPEN) != 0U) {
+        if (hosts_ == 0 && options_.reset_on_open) {
+          // The DTR edge: the board resets, and what it had sent for
+          // nobody is gone (flushed from the pty too).
+          pty_.flush_slave_input();
+          out_.clear();
+          rig_->board().external_reset(options_.bootloader);
+          ++stats_.resets_on_open;
+          reset = true;
+        }
+        ++hosts_;
+      }
+      if ((e.mask & (IN_CLOSE_WRITE | IN_CLOSE_NOWRITE)) != 0U) {
+        hosts_ = std::max(0, hosts_ - 1);
+      }
+    }
+  }
 }
 
 Status FirmwarePtyServer::step(double t_s) {
   std::array<std::uint8_t, 512> buf{};
+  watch_opens();
+  std::vector<std::uint8_t> in;
   for (;;) {
     const ssize_t n = ::read(pty_.master_fd(), buf.data(), buf.size());
     if (n > 0) {
-      rig_->board().uart_write(
-          std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)));
-      stats_.bytes_to_firmware += static_cast<std::uint64_t>(n);
+      in.insert(in.end(), buf.begin(), buf.begin() + n);
       continue;
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EIO && errno != EINTR) {
@@ -69,14 +114,25 @@ Status FirmwarePtyServer::step(double t_s) {
     }
     break;  // nothing more now (EIO: no reader has the slave open)
   }
+  // A host that opened the port and wrote at once: its bytes follow the
+  // reset its open caused (they are the bootloader's).
+  watch_opens();
+  if (!in.empty()) {
+    rig_->board().uart_write(in);
+    stats_.bytes_to_firmware += in.size();
+  }
   if (!rig_->run_until(t_s)) {
     return Error{ErrorCode::device, "firmware pty: " + rig_->board().stop_reason()};
   }
   AvrBoard& board = rig_->board();
   while (board.uart_available() > 0) {
     const std::size_t n = board.uart_read(buf);
-    out_.insert(out_.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
     stats_.bytes_from_firmware += n;
+    if (hosts_ == 0 && options_.reset_on_open) {
+      stats_.bytes_no_host += n;  // nobody has the port open: not kept
+      continue;
+    }
+    out_.insert(out_.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
   }
   while (!out_.empty()) {
     const ssize_t n = ::write(pty_.master_fd(), out_.data(), out_.size());

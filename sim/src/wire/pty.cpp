@@ -96,6 +96,12 @@ Pty::~Pty() {
   close();
 }
 
+void Pty::flush_slave_input() noexcept {
+  if (slave_keepalive_fd_ >= 0) {
+    ::tcflush(slave_keepalive_fd_, TCIFLUSH);
+  }
+}
+
 void Pty::close() noexcept {
   if (!link_path_.empty()) {
     // Only remove the link if it still points at this pty (a newer pty may

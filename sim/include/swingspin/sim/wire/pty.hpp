@@ -35,6 +35,10 @@ class Pty {
   /// link. Idempotent.
   void close() noexcept;
 
+  /// Drops what the master wrote that no reader of the slave has taken
+  /// (a serial line's receive buffer emptied when a new host opens it).
+  void flush_slave_input() noexcept;
+
   [[nodiscard]] bool is_open() const noexcept { return master_fd_ >= 0; }
   [[nodiscard]] int master_fd() const noexcept { return master_fd_; }
   /// The slave device, e.g. /dev/pts/7.

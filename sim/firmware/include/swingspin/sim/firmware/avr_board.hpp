@@ -25,7 +25,29 @@
 // out, with avr_twi_irq_msg). Addresses with no slave are not acknowledged.
 //
 // Time is the core's cycle counter (avr->cycle), which keeps counting
-// across a watchdog reset; time_s() = cycle / 16 MHz.
+// across a watchdog reset and an external reset; time_s() = cycle / 16 MHz.
+//
+// External reset and the bootloader. external_reset() is the reset pin
+// pulled low (on an Uno or Mega: the host's DTR edge through the auto-reset
+// capacitor when it opens the port): the core restarts at once (its pins
+// become inputs, so a pulse in progress is cut short), and the bootloader
+// holds it before the sketch runs. The bootloader is not simulated
+// instruction by instruction (no bootloader image is loaded); its timing
+// is modelled on Optiboot, the Uno's (optiboot.c; its Makefile's atmega328
+// target: LED_START_FLASHES=3): it flashes the LED three times (six
+// toggles of 1/16 s on Timer1 at clk/1024: flash_s = 0.375 s), then waits
+// for an STK500 upload under a 1 s watchdog (WATCHDOG_1S, restarted by every
+// byte it reads); a first byte followed by anything but CRC_EOP (0x20) makes
+// it give up within the 16 ms watchdog (WATCHDOG_16MS), and a pair that
+// does end in 0x20 is answered STK_INSYNC, STK_OK (0x14 0x10) as Optiboot
+// answers an unknown command. The UART holds two bytes while the LED
+// flashes (the rest are lost). Bytes the bootloader reads never reach the
+// sketch. When it times out the sketch starts with MCUSR = EXTRF (the
+// cause the reset pin gives; what a sketch really sees depends on the
+// bootloader's version: Optiboot 4.4 clears MCUSR, later ones pass the
+// flags in r2, 8.x keeps EXTRF). The uploads themselves (STK500 commands
+// with arguments) are not modelled, nor the ATmega2560's own bootloader
+// (the same timing is used for both boards).
 //
 // Threading: single-threaded; callbacks run inside run_*() on the caller's
 // thread. Not real-time safe (a simulator): setup allocates, and the
@@ -38,6 +60,7 @@
 #include <deque>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -134,6 +157,28 @@ class AvrBoard {
   /// Attaches (or with nullptr detaches) a slave at a 7-bit address.
   void attach_i2c(std::uint8_t address7, I2cSlave* slave);
 
+  // --- reset and the bootloader ---------------------------------------------
+  /// The bootloader's timing (see above), seconds.
+  struct Bootloader {
+    double flash_s = 0.375;  ///< three LED flashes
+    double timeout_s = 1.0;  ///< waiting for an upload
+    double abort_s = 0.016;  ///< giving up on a byte that is no upload
+  };
+  /// Resets the core through its reset pin, then holds it in the
+  /// bootloader (see above). Input queued and output not yet read are
+  /// dropped. Setup-time (not on a tick).
+  void external_reset(const Bootloader& bootloader);
+  /// True while the bootloader holds the core.
+  [[nodiscard]] bool in_bootloader() const noexcept { return boot_.has_value(); }
+  /// Bytes the bootloader took (read, or lost while it flashed the LED).
+  [[nodiscard]] std::uint64_t bootloader_bytes() const noexcept { return bootloader_bytes_; }
+  /// Board times of the last external reset and of the sketch's start after
+  /// it (nullopt before the first reset, or while the bootloader runs).
+  [[nodiscard]] std::optional<double> last_reset_s() const noexcept { return last_reset_s_; }
+  [[nodiscard]] std::optional<double> sketch_started_s() const noexcept {
+    return sketch_started_s_;
+  }
+
   /// The core (for inspection in tests: registers, MCUSR, reset flags).
   [[nodiscard]] avr_t* core() noexcept { return avr_; }
 
@@ -144,7 +189,20 @@ class AvrBoard {
     std::function<void(bool, std::uint64_t)> on_change;
   };
 
+  /// The bootloader between an external reset and the sketch.
+  struct BootState {
+    enum class Stk : std::uint8_t { first, eop, spinning };
+    std::uint64_t flash_end_cycle = 0;
+    std::uint64_t deadline_cycle = 0;  ///< the watchdog, once the LED has flashed
+    std::uint64_t timeout_cycles = 0;
+    std::uint64_t abort_cycles = 0;
+    std::vector<std::uint8_t> fifo;  ///< the UART's two bytes while it flashes
+    Stk stk = Stk::first;
+  };
+
   explicit AvrBoard(AvrMcu mcu) : mcu_(mcu) {}
+  void bootloader_byte(std::uint8_t byte, std::uint64_t cycle);
+  void run_bootloader(std::uint64_t target_cycle);
   void feed_uart() noexcept;
   [[nodiscard]] bool receiver_enabled() const noexcept;
 
@@ -169,6 +227,11 @@ class AvrBoard {
   std::function<void(std::uint8_t, std::uint64_t)> byte_callback_;
 
   std::vector<std::unique_ptr<PinWatch>> pins_;
+
+  std::optional<BootState> boot_;
+  std::uint64_t bootloader_bytes_ = 0;
+  std::optional<double> last_reset_s_;
+  std::optional<double> sketch_started_s_;
 
   avr_irq_t* twi_in_ = nullptr;
   std::vector<I2cSlave*> slaves_ = std::vector<I2cSlave*>(128, nullptr);

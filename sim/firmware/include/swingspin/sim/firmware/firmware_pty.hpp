@@ -13,6 +13,18 @@
 // pty cannot take (nobody reading, its buffer full) are dropped and
 // counted, as a USB-serial bridge drops them when the host stops reading.
 //
+// A board as on the desk (an Uno): while no host has the port open, what
+// the firmware sends is discarded (a USB-serial bridge with no host reading
+// keeps none of it), so a host never reads old output. When a host opens
+// the port (the pty's slave: seen with inotify, IN_OPEN; the first open
+// while none is open, as the DTR line rises once) the board resets
+// (AvrBoard::external_reset: the host's DTR edge through an Uno's
+// auto-reset capacitor) and its bootloader runs before the sketch: about
+// 1.4 s when the host stays silent, 0.39 s when it sends a byte that is
+// no upload (as a host following firmware_bridge/PROTOCOL.md, "Opening the
+// port", does). reset_on_open = false keeps the board running across opens
+// instead (a board without auto-reset, or one with it disabled).
+//
 // Threading: run() on the caller's thread until `stop` is set (a signal
 // handler may set it). Not real-time code: it is the simulator.
 #pragma once
@@ -41,6 +53,11 @@ struct FirmwarePtyOptions {
   double pace = 1.0;
   /// How often run() calls its report callback (wall seconds).
   double report_period_s = 1.0;
+  /// Reset the board when a host opens the port, and run the bootloader
+  /// (as an Uno does; see above).
+  bool reset_on_open = true;
+  /// The bootloader's timing (defaults: Optiboot on an Uno).
+  AvrBoard::Bootloader bootloader{};
 };
 
 struct FirmwarePtyStats {
@@ -48,8 +65,10 @@ struct FirmwarePtyStats {
   double wall_time_s = 0.0;
   std::uint64_t bytes_to_firmware = 0;
   std::uint64_t bytes_from_firmware = 0;
-  std::uint64_t bytes_dropped = 0;  ///< firmware output the pty would not take
-  double max_lag_s = 0.0;           ///< most the board fell behind its pace (after slips)
+  std::uint64_t bytes_dropped = 0;   ///< firmware output the pty would not take
+  std::uint64_t bytes_no_host = 0;   ///< firmware output discarded while no host had the port open
+  std::uint64_t resets_on_open = 0;  ///< external resets by a host opening the port
+  double max_lag_s = 0.0;            ///< most the board fell behind its pace (after slips)
   /// Wall time the board gave up to stalls of this process (it never runs
   /// more than 5 ms of board time in one step, so a stall slows it rather
   /// than making it jump).
@@ -64,8 +83,16 @@ class FirmwarePtyServer {
                                                          const FirmwareRigConfig& config,
                                                          const FirmwarePtyOptions& options = {});
 
+  FirmwarePtyServer(const FirmwarePtyServer&) = delete;
+  FirmwarePtyServer& operator=(const FirmwarePtyServer&) = delete;
+  FirmwarePtyServer(FirmwarePtyServer&&) = delete;
+  FirmwarePtyServer& operator=(FirmwarePtyServer&&) = delete;
+  ~FirmwarePtyServer();
+
   /// The path a driver opens (the link, or the slave).
   [[nodiscard]] const std::string& path() const noexcept { return pty_.path(); }
+  /// Hosts that have the port open now.
+  [[nodiscard]] int hosts() const noexcept { return hosts_; }
   [[nodiscard]] FirmwareRig& rig() noexcept { return *rig_; }
   [[nodiscard]] const FirmwarePtyStats& stats() const noexcept { return stats_; }
 
@@ -80,8 +107,13 @@ class FirmwarePtyServer {
 
  private:
   FirmwarePtyServer() = default;
+  /// Takes the inotify events of the slave: opens and closes by hosts;
+  /// the first open resets the board. Returns true when it reset.
+  bool watch_opens();
 
   std::unique_ptr<FirmwareRig> rig_;
+  int inotify_fd_ = -1;
+  int hosts_ = 0;
   wire::Pty pty_;
   FirmwarePtyOptions options_;
   FirmwarePtyStats stats_;
