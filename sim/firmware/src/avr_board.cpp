@@ -39,14 +39,15 @@ constexpr std::uint8_t kRxen0 = 1U << 4;
 // Bytes fed after one XON: the FIFO holds 64, and XON means it was empty.
 constexpr int kFeedPerXon = 48;
 // MCUSR lives at data address 0x54 on both MCUs (I/O 0x34); EXTRF is bit 1
-// (ATmega328P datasheet, Atmel-8271J, 11.9.1).
+// (ATmega328P datasheet, Atmel-8271J, 10.9.1, MCUSR).
 constexpr std::size_t kMcusr = 0x54;
 constexpr std::uint8_t kExtrf = 1U << 1;
 // STK500 (Atmel AVR061): CRC_EOP ends a command; STK_INSYNC, STK_OK answer.
 constexpr std::uint8_t kStkCrcEop = 0x20;
 constexpr std::uint8_t kStkInsync = 0x14;
 constexpr std::uint8_t kStkOk = 0x10;
-// The USART's receive buffer: two bytes (ATmega328P datasheet, 20.7.4).
+// The USART's receive buffer is a two-level FIFO (ATmega328P datasheet,
+// Atmel-8271J, USART0: data reception).
 constexpr std::size_t kUartFifo = 2;
 
 void quiet_logger(avr_t* /*avr*/, const int level, const char* format, va_list ap) {
