@@ -311,5 +311,64 @@ TEST_F(DynamixelDeviceTest, StartupConfigurationTurnsTorqueOnAndRestoresRamAtBoo
   EXPECT_NEAR(rig_->bus().actual_units()[0], 2048.0, 1.0);
 }
 
+// --- Protocol 2.0, "Fast Sync Read (0x8A)" ------------------------------------------
+
+/// The e-Manual's Fast Sync Read example: ids 3, 7, 4 at Present Position
+/// 166, 2079 and 1023 (joint limits opened so those poses are allowed).
+struct FastReadBus {
+  FastReadBus() {
+    RigDescription r = dynamixel_rig();
+    const int ids[3] = {3, 7, 4};
+    const double present[3] = {166.0, 2079.0, 1023.0};
+    sim::SimConfig sim;
+    for (std::size_t j = 0; j < 3; ++j) {
+      r.joints[j].servo.channel = ids[j];
+      r.joints[j].min_rad = -170.0 * std::numbers::pi / 180.0;
+      r.joints[j].max_rad = 170.0 * std::numbers::pi / 180.0;
+      const ServoMapping& m = r.joints[j].servo;
+      sim.initial_angles_rad[j] =
+          (present[j] - m.zero_units) / (m.units_per_rad * static_cast<double>(m.direction));
+    }
+    rig = make_rig(r, sim);
+    device = DynamixelDevice::create(rig->bus()).value();
+  }
+  std::unique_ptr<SimRig> rig;
+  std::unique_ptr<DynamixelDevice> device;
+  CaptureSink sink;
+};
+
+TEST(DynamixelFastRead, FastSyncReadOfTheEManualIsOnePacketBuiltByThreeServos) {
+  FastReadBus b;
+  const Bytes fast = hex("FFFFFD00FE0A008A 84000400 030704 20F2");
+  EXPECT_EQ(fast, dxl_instruction(kBroadcast, 0x8A, cat({le(132, 2), le(4, 2), {3, 7, 4}})));
+  feed(*b.device, *b.rig, fast, b.sink);
+  ASSERT_EQ(b.sink.sent.size(), 3U);
+  // Each servo's part as the e-Manual lists it.
+  EXPECT_EQ(b.sink.sent[0].bytes, hex("FFFFFD00FE190055 00 03 A6000000 8408"));
+  EXPECT_EQ(b.sink.sent[1].bytes, hex("00 07 1F080000 16CA"));
+  EXPECT_EQ(b.sink.sent[2].bytes, hex("00 04 FF030000 D19E"));
+  // The whole is a valid status packet (the last CRC over all before it).
+  const Bytes whole = cat({b.sink.sent[0].bytes, b.sink.sent[1].bytes, b.sink.sent[2].bytes});
+  EXPECT_EQ(whole, with_crc16(Bytes(whole.begin(), whole.end() - 2)));
+  // The parts follow each other on the line.
+  EXPECT_DOUBLE_EQ(b.sink.sent[0].delay_s, 500e-6);
+  EXPECT_NEAR(b.sink.sent[1].delay_s, 500e-6 + 16 * 10.0 / 57600.0, 1e-12);
+}
+
+TEST(DynamixelFastRead, FastBulkReadReadsEachServosOwnItem) {
+  FastReadBus b;
+  // Present Position of id 7, Present Temperature (146) of id 3.
+  feed(*b.device, *b.rig,
+       dxl_instruction(kBroadcast, 0x9A,
+                       cat({{7}, le(132, 2), le(4, 2), {3}, le(146, 2), le(1, 2)})),
+       b.sink);
+  const Bytes whole = b.sink.take();
+  // Length: instruction, then (error, id, data, CRC) twice: 1 + 8 + 5 = 14;
+  // each CRC over the packet so far (the tests' own CRC reference).
+  const Bytes expected =
+      with_crc16(cat({with_crc16(hex("FFFFFD00FE0E0055 00 07 1F080000")), {0x00, 0x03, 30}}));
+  EXPECT_EQ(whole, expected);
+}
+
 }  // namespace
 }  // namespace swingspin::sim::wire

@@ -30,6 +30,8 @@ constexpr std::uint8_t kSyncRead = 0x82;
 constexpr std::uint8_t kSyncWrite = 0x83;
 constexpr std::uint8_t kBulkRead = 0x92;
 constexpr std::uint8_t kBulkWrite = 0x93;
+constexpr std::uint8_t kFastSyncRead = 0x8A;
+constexpr std::uint8_t kFastBulkRead = 0x9A;
 
 // Factory Reset options.
 constexpr std::uint8_t kResetAll = 0xFF;
@@ -37,8 +39,10 @@ constexpr std::uint8_t kResetAllButId = 0x01;
 constexpr std::uint8_t kResetAllButIdAndBaud = 0x02;
 // The firmware that ignores a broadcast Reset All, and supports Clear.
 constexpr std::uint8_t kSafeResetFirmware = 42;
-// The firmware that supports Control Table Backup.
+// The firmware that supports Control Table Backup, Fast Sync Read and Fast
+// Bulk Read (X430/540 series).
 constexpr std::uint8_t kBackupFirmware = 45;
+constexpr std::uint8_t kFastReadFirmware = 45;
 // Clear's multi-turn reset: option 0x01, then the fixed "DXL\"".
 constexpr std::uint8_t kClearParams[5] = {0x01, 0x44, 0x58, 0x4C, 0x22};
 // Backup's options, then the fixed "CTRL".
@@ -65,6 +69,8 @@ struct DynamixelDevice::Exchange {
   std::vector<Servo*> targets{};
   std::vector<std::pair<const Servo*, std::uint8_t>> levels{};
   std::vector<Reply> replies{};
+  /// Bytes to send as they are, with their delays (Fast Sync/Bulk Read).
+  std::vector<std::pair<std::vector<std::uint8_t>, double>> sends{};
   bool applied = false;
   bool malformed = false;
 
@@ -149,8 +155,11 @@ void DynamixelDevice::handle(const dxl_framing::Packet& packet, double t_s, Repl
     case kBulkWrite:
       on_bulk_write(x);
       break;
+    case kFastSyncRead:
+    case kFastBulkRead:
+      on_fast_read(x);
+      break;
     default:
-      // Fast Sync Read, Fast Bulk Read and anything unknown.
       answer(x, x.targets.front(), dynamixel_error::kInstruction, {}, 1);
       break;
   }
@@ -160,6 +169,9 @@ void DynamixelDevice::handle(const dxl_framing::Packet& packet, double t_s, Repl
     log_.rejected(x.malformed ? CommandLog::Rejection::malformed : CommandLog::Rejection::invalid);
   }
   send_replies(x.replies, out);
+  for (const auto& [bytes, delay_s] : x.sends) {
+    out.send(bytes, delay_s);
+  }
   follow_line_baud();
 }
 
@@ -371,6 +383,100 @@ void DynamixelDevice::on_bulk_read(Exchange& x) {
     const std::uint8_t error = read(*s, u16(p, i + 1), u16(p, i + 3), data);
     x.replies.push_back(
         Reply{s, status(*s, error, error == 0 ? data : std::vector<std::uint8_t>())});
+    x.applied = x.applied || error == 0;
+  }
+}
+
+void DynamixelDevice::on_fast_read(Exchange& x) {
+  // "Fast Sync Read (0x8A)" and Fast Bulk Read (0x9A): the listed servos
+  // build one status packet between them. It has the broadcast id and a
+  // length covering every listed servo; each servo adds its error, its id,
+  // its data and the CRC of the packet so far (the first servo's error is
+  // where a status packet has it; the last servo's CRC ends the packet).
+  // No byte stuffing.
+  if (!x.broadcast) {
+    answer(x, x.targets.front(), dynamixel_error::kInstruction, {}, 1);
+    return;
+  }
+  const std::vector<std::uint8_t>& p = x.params();
+  const bool bulk = x.packet.instruction == kFastBulkRead;
+  std::vector<std::tuple<std::uint8_t, std::uint16_t, std::uint16_t>> reads;
+  if (bulk) {
+    if (p.empty() || p.size() % 5 != 0) {
+      x.malformed = true;
+      return;
+    }
+    for (std::size_t i = 0; i < p.size(); i += 5) {
+      reads.emplace_back(p[i], u16(p, i + 1), u16(p, i + 3));
+    }
+  } else {
+    if (p.size() < 5) {
+      x.malformed = true;
+      return;
+    }
+    for (std::size_t i = 4; i < p.size(); ++i) {
+      reads.emplace_back(p[i], u16(p, 0), u16(p, 2));
+    }
+  }
+  // A firmware without the instruction answers nothing to a broadcast.
+  for (const auto& [id, address, length] : reads) {
+    const Servo* s = find(id);
+    if (s != nullptr && s->table[addr::kFirmwareVersion] < kFastReadFirmware) {
+      return;
+    }
+  }
+  // The length: instruction, then per servo error, id, data, and 2 CRC
+  // bytes (the last servo's is the packet's).
+  std::size_t length = 1;
+  for (const auto& [id, address, length_i] : reads) {
+    length += 2 + length_i + 2;
+  }
+  std::vector<std::uint8_t> packet = {0xFF,
+                                      0xFF,
+                                      0xFD,
+                                      0x00,
+                                      dxl_framing::kBroadcastId,
+                                      static_cast<std::uint8_t>(length & 0xFFU),
+                                      static_cast<std::uint8_t>(length >> 8U),
+                                      dxl_framing::kStatusInstruction};
+  const auto put_crc = [&packet](std::vector<std::uint8_t>& part) {
+    const std::uint16_t crc = dynamixel_crc16(packet);
+    for (const std::uint8_t b :
+         {static_cast<std::uint8_t>(crc & 0xFFU), static_cast<std::uint8_t>(crc >> 8U)}) {
+      part.push_back(b);
+      packet.push_back(b);
+    }
+  };
+  double at_s = 0.0;
+  for (std::size_t k = 0; k < reads.size(); ++k) {
+    const auto& [id, address, length_k] = reads[k];
+    Servo* s = find(id);
+    if (s == nullptr || s->table[addr::kStatusReturnLevel] < 1) {
+      // A listed servo that does not answer: its part is missing and the
+      // packet comes up short (the next servo waits for it).
+      break;
+    }
+    std::vector<std::uint8_t> data;
+    const std::uint8_t error = read(*s, address, length_k, data);
+    data.resize(length_k, 0);  // an error still sends its share (zeros: the model's choice)
+    std::vector<std::uint8_t> part;
+    if (k == 0) {
+      part = packet;  // the first servo sends the header
+      at_s = reply_delay_s(*s);
+    }
+    for (const std::uint8_t b : {status_error(*s, error), s->table[addr::kId]}) {
+      part.push_back(b);
+      packet.push_back(b);
+    }
+    for (const std::uint8_t b : data) {
+      part.push_back(b);
+      packet.push_back(b);
+    }
+    put_crc(part);  // of the packet so far: the last servo's ends it
+    // The next servo follows at once (the e-Manual gives no gap: the
+    // model's reading).
+    x.sends.emplace_back(part, at_s);
+    at_s += static_cast<double>(part.size()) * byte_time_s();
     x.applied = x.applied || error == 0;
   }
 }

@@ -9,11 +9,11 @@
 //  - CRC-16 ("CRC"): polynomial 0x8005, initial 0, not reflected, over the
 //    packet from the header through the last (stuffed) parameter;
 //  - instructions Ping, Read, Write, Reg Write, Action, Factory Reset,
-//    Reboot, Clear, Control Table Backup, Sync Read, Sync Write, Bulk Read,
-//    Bulk Write, with the broadcast id 0xFE (Ping: every servo answers in
-//    id order; Sync and Bulk Read: in the order the packet lists them);
-//    each status after the servo's Return Delay Time (item 9, 2 us units),
-//    a servo's status after the previous servo's;
+//    Reboot, Clear, Control Table Backup, Sync Read, Sync Write, Fast Sync
+//    Read, Bulk Read, Bulk Write, Fast Bulk Read, with the broadcast id 0xFE (Ping: every servo
+//    answers in id order; Sync and Bulk Read: in the order the packet lists them); each status
+//    after the servo's Return Delay Time (item 9, 2 us units), a servo's status after the previous
+//    servo's;
 //  - the status error byte: 0x01 result fail, 0x02 instruction, 0x03 CRC,
 //    0x04 data range, 0x05 data length, 0x06 data limit, 0x07 access, and
 //    the alert bit 0x80 whenever Hardware Error Status (70) is not zero;
@@ -115,10 +115,17 @@
 // garbage to it), and the line follows a new rate once every servo has it
 // (as a host changes all servos, then its own port).
 //
-// Not modelled (sim/README.md lists them): Fast Sync Read and Fast Bulk
-// Read (firmware 45 and later on a real servo; answered 0x02 here),
-// Protocol 1.0, drive mode bits, the secondary id, velocity and PWM
-// control, profiles, the per-mode gain defaults.
+// Fast Sync Read (0x8A) and Fast Bulk Read (0x9A) ("Fast Sync Read",
+// firmware 45 and later): one status packet with the broadcast id built by
+// the listed servos in turn, each adding its error, id, data and the CRC of
+// the packet so far (the last one's is the packet's), no byte stuffing; the parts follow each other
+// with no gap (the e-Manual gives none), a listed servo that does not answer leaves the packet
+// short, and a servo whose read fails sends its error with zeros for its data (the model's
+// choices).
+//
+// Not modelled (sim/README.md lists them): Protocol 1.0, drive mode bits,
+// the secondary id, velocity and PWM control, profiles, the per-mode gain
+// defaults.
 //
 // Threading: as WireDevice. create() is setup-time; the rest allocates and
 // is not for a control tick.
@@ -335,6 +342,7 @@ class DynamixelDevice final : public WireDevice {
   void on_bulk_read(Exchange& x);
   void on_sync_write(Exchange& x);
   void on_bulk_write(Exchange& x);
+  void on_fast_read(Exchange& x);
   void answer(Exchange& x, Servo* s, std::uint8_t error, std::span<const std::uint8_t> data,
               std::uint8_t min_level);
 
