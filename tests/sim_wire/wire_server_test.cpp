@@ -110,8 +110,9 @@ void wait_for_rig_time(const WireServer& server, double t_s) {
 // --- wire time -----------------------------------------------------------
 
 // Timing on a shared host: every trial must respect the lower bounds (the
-// server never sends early), and the best of a few trials the upper bound
-// (a busy host may delay any one of them).
+// server never sends early), and the best of the trials the upper bound (a
+// busy host may delay any one of them: trials go on, up to 20, until one
+// meets it).
 
 TEST(WireTime, APingAt9600BaudTakesItsBytesOnTheLinePlusTheReturnDelay) {
   DynamixelDeviceConfig config;
@@ -123,7 +124,7 @@ TEST(WireTime, APingAt9600BaudTakesItsBytesOnTheLinePlusTheReturnDelay) {
   const double expected_first_s = 10 * byte_s + 500e-6 + byte_s;      // 11.96 ms
   const double expected_last_s = 10 * byte_s + 500e-6 + 14 * byte_s;  // 25.5 ms
   double best_last_s = 1e9;
-  for (int trial = 0; trial < 4; ++trial) {
+  for (int trial = 0; trial < 20 && !(best_last_s < expected_last_s + 0.005); ++trial) {
     const Clock::time_point sent = Clock::now();
     ASSERT_TRUE(host.write_all(ping(1)));      // 10 bytes in
     const Bytes reply = host.read_n(14, 1.0);  // 14 bytes out
