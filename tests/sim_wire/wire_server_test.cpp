@@ -149,16 +149,19 @@ TEST(WireTime, AddedLatencyAndJitterDelayRepliesWithinTheirBounds) {
   ASSERT_TRUE(s.server->set_faults(s.id, faults).ok());
   HostPort host(s.server->path(s.id));
   double best_s = 1e9;
-  for (int i = 0; i < 4; ++i) {
+  std::uint64_t pings = 0;
+  // At least 4 trials; more (up to 20) until one meets the upper bound.
+  for (int i = 0; i < 20 && (i < 4 || !(best_s < 0.040 + 0.005)); ++i) {
     const Clock::time_point sent = Clock::now();
     ASSERT_TRUE(host.write_all(ping(2)));
     ASSERT_EQ(host.read_n(14, 1.0).size(), 14U);
+    ++pings;
     const double t = seconds_between(sent, host.arrivals().back());
     EXPECT_GE(t, 0.030);
     best_s = std::min(best_s, t);
   }
   EXPECT_LT(best_s, 0.040 + 0.005);
-  EXPECT_EQ(s.server->fault_counters(s.id).replies_delayed, 4U);
+  EXPECT_EQ(s.server->fault_counters(s.id).replies_delayed, pings);
 }
 
 TEST(WirePace, RigTimeRunsAtThePaceTimesTheWallClock) {

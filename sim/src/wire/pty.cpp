@@ -96,7 +96,7 @@ Pty::~Pty() {
   close();
 }
 
-void Pty::flush_slave_input() noexcept {
+void Pty::flush_slave_input() const noexcept {
   if (slave_keepalive_fd_ >= 0) {
     ::tcflush(slave_keepalive_fd_, TCIFLUSH);
   }

@@ -37,7 +37,7 @@ class Pty {
 
   /// Drops what the master wrote that no reader of the slave has taken
   /// (a serial line's receive buffer emptied when a new host opens it).
-  void flush_slave_input() noexcept;
+  void flush_slave_input() const noexcept;
 
   [[nodiscard]] bool is_open() const noexcept { return master_fd_ >= 0; }
   [[nodiscard]] int master_fd() const noexcept { return master_fd_; }
