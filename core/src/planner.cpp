@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include "swingspin/core/angles.hpp"
@@ -65,6 +66,9 @@ constexpr std::size_t kMaxWaypoints = 400000;
 /// purpose of turning the aligned joints together (the orientation then
 /// changes by at most this times the turn).
 constexpr double kNearSingular = 1e-6;
+/// A turn of the aligned joints below this (rad) is not worth a
+/// reconfiguration phase of its own.
+constexpr double kMinReconfigureRad = 1e-9;
 
 /// A geometric phase: orientations q(s), s in [0, 1].
 struct OrientationPhase {
@@ -160,12 +164,26 @@ class Builder {
   /// kJointStepRad, and turning the aligned joints first where the interval
   /// starts on a singular pose.
   Status refine(const OrientationPhase& phase, int index, double s_a, double s_b) {
-    const Waypoint last = points_.back();
+    Waypoint last = points_.back();
     auto next = solve(phase, s_b, last.angles);
     if (!next) {
       return Error{ErrorCode::out_of_range, std::string(to_string(phase.kind)) +
                                                 " phase leaves the rig's limits at " +
                                                 percent(s_b) + " of it: " + next.error().message};
+    }
+    // Leaving a singular pose (the arm hanging on a gimbal, where the first
+    // and third axes line up) for one that is not, the path fixes the first joint at once,
+    // however short the step: the aligned joints turn together first, in a
+    // phase of their own. Taken as a part of the step instead, the turn
+    // would be a corner the time law never sees (the sampled path's exact
+    // IK takes the leaving configuration from the first sample on), a jump
+    // of the two joints within one tick.
+    if (const std::optional<JointAngles> member = aligned_member(last.angles, *next);
+        member && !aligned_member(*next, *next) &&
+        max_joint_move(*member, last.angles) > kMinReconfigureRad && within_limits(rig_, *member) &&
+        max_joint_move(*member, *next) <= kJointStepRad) {
+      add_joint_move(*member, PlanPhase::reconfigure);
+      last = points_.back();
     }
     if (max_joint_move(last.angles, *next) <= kJointStepRad) {
       push(*next, phase, index, s_b);
@@ -181,17 +199,9 @@ class Builder {
     // The joints must jump: possible only along a singular family at the
     // last waypoint (the moved third axis along the first), where t1 and t3
     // turn together and leave the orientation alone.
-    const Eigen::Vector3d& w1 = mechanism_.axes_thorax[0];
-    const Eigen::Vector3d moved_w3 =
-        Rotation::from_unit_axis_angle(mechanism_.axes_thorax[1], last.angles[1])
-            .apply(mechanism_.axes_thorax[2]);
-    if (moved_w3.cross(w1).norm() <= kNearSingular) {
-      const double sign = moved_w3.dot(w1) > 0.0 ? 1.0 : -1.0;
-      // The member whose t1 is that of the next waypoint.
-      const double d1 = (*next)[0] - last.angles[0];
-      const JointAngles member{(*next)[0], last.angles[1], last.angles[2] - sign * d1};
-      if (within_limits(rig_, member) && max_joint_move(member, *next) <= 10.0 * kJointStepRad) {
-        add_joint_move(member, PlanPhase::reconfigure);
+    if (const std::optional<JointAngles> member = aligned_member(last.angles, *next)) {
+      if (within_limits(rig_, *member) && max_joint_move(*member, *next) <= 10.0 * kJointStepRad) {
+        add_joint_move(*member, PlanPhase::reconfigure);
         push(*next, phase, index, s_b);
         return {};
       }
@@ -205,6 +215,23 @@ class Builder {
                      " of it the joints would have to jump to another solution of the "
                      "inverse kinematics (a joint limit or a singular pose cuts the path); "
                      "try mode joint, or split the move"};
+  }
+
+  /// When `at` is on a singular family (the moved third axis along the
+  /// first), the member of it whose first joint is that of `next`: the
+  /// first and third joints turned together, the orientation unchanged.
+  [[nodiscard]] std::optional<JointAngles> aligned_member(const JointAngles& at,
+                                                          const JointAngles& next) const noexcept {
+    const Eigen::Vector3d& w1 = mechanism_.axes_thorax[0];
+    const Eigen::Vector3d moved_w3 =
+        Rotation::from_unit_axis_angle(mechanism_.axes_thorax[1], at[1])
+            .apply(mechanism_.axes_thorax[2]);
+    if (moved_w3.cross(w1).norm() > kNearSingular) {
+      return std::nullopt;
+    }
+    const double sign = moved_w3.dot(w1) > 0.0 ? 1.0 : -1.0;
+    const double d1 = next[0] - at[0];
+    return JointAngles{next[0], at[1], at[2] - sign * d1};
   }
 
   void push(const JointAngles& angles, const OrientationPhase& phase, int index, double s) {
@@ -239,21 +266,22 @@ struct Limits {
 };
 
 /// The feasible path accelerations u = d2 lambda / dt2 at a vertex with
-/// direction d, curvature c and squared speed x: [lo, hi] (lo > hi: none).
-std::pair<double, double> accel_interval(const Eigen::Vector3d& d, const Eigen::Vector3d& c,
-                                         double x, const Limits& lim) noexcept {
+/// direction d where turning the corner takes the joint accelerations
+/// `normal`: [lo, hi] (lo > hi: none).
+std::pair<double, double> accel_interval(const Eigen::Vector3d& d, const Eigen::Vector3d& normal,
+                                         const Limits& lim) noexcept {
   double lo = -kInf;
   double hi = kInf;
   for (Eigen::Index i = 0; i < 3; ++i) {
     const double a = lim.accel[static_cast<std::size_t>(i)];
     if (std::abs(d(i)) < 1e-12) {
-      if (std::abs(c(i)) * x > a) {
+      if (std::abs(normal(i)) > a) {
         return {1.0, -1.0};
       }
       continue;
     }
-    double l = (-a - c(i) * x) / d(i);
-    double h = (a - c(i) * x) / d(i);
+    double l = (-a - normal(i)) / d(i);
+    double h = (a - normal(i)) / d(i);
     if (l > h) {
       std::swap(l, h);
     }
@@ -264,9 +292,11 @@ std::pair<double, double> accel_interval(const Eigen::Vector3d& d, const Eigen::
 }
 
 /// `stops`: vertices where the motion comes to rest (the corners between
-/// phases, which no finite acceleration turns at speed).
+/// phases, which no finite acceleration turns at speed). `period_s`: the
+/// samples' spacing in time. `speed_cap`: a bound on x at each vertex (kInf:
+/// none) where the samples of an earlier timing exceeded a limit.
 Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const std::vector<bool>& stops,
-                         const Limits& lim) {
+                         const Limits& lim, double period_s, const std::vector<double>& speed_cap) {
   const std::size_t n = pts.size();
   TimeLaw law;
   law.lambda.assign(n, 0.0);
@@ -278,13 +308,26 @@ Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const std::vec
     dir[k] = step / len[k];
     law.lambda[k + 1] = law.lambda[k] + len[k];
   }
-  // Curvature at interior vertices.
-  std::vector<Eigen::Vector3d> curv(n, Eigen::Vector3d::Zero());
+  // The turn of direction at each interior vertex, and the path length it
+  // is spread over (half of each adjacent segment).
+  std::vector<Eigen::Vector3d> turn(n, Eigen::Vector3d::Zero());
+  std::vector<double> span(n, 1.0);
   for (std::size_t k = 1; k + 1 < n; ++k) {
     if (!stops[k]) {
-      curv[k] = (dir[k] - dir[k - 1]) / (0.5 * (len[k - 1] + len[k]));
+      turn[k] = dir[k] - dir[k - 1];
+      span[k] = 0.5 * (len[k - 1] + len[k]);
     }
   }
+  // The joint accelerations of turning vertex k at squared speed x: the
+  // polyline's curvature (turn / span) times x; but the motion is sampled
+  // once a period, and where the span takes longer than a period the samples
+  // see the turn within one period (a velocity change of speed * turn
+  // between two samples, as at a real corner: where the exact path meets a
+  // joint limit, the other joints take over at once), so the larger of the
+  // two.
+  const auto normal = [&](std::size_t k, double x) -> Eigen::Vector3d {
+    return turn[k] * std::max(x / span[k], std::sqrt(x) / period_s);
+  };
   // Speed limit at each vertex, from the adjacent segments' directions.
   std::vector<double> cap(n, kInf);
   for (std::size_t k = 0; k < n; ++k) {
@@ -305,7 +348,7 @@ Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const std::vec
     // acceleration within limits (bisection: the feasible x form [0, x*]).
     auto feasible = [&](double x) {
       for (const std::size_t seg : {k == 0 ? 0 : k - 1, std::min(k, n - 2)}) {
-        const auto [lo, hi] = accel_interval(dir[seg], curv[k], x, lim);
+        const auto [lo, hi] = accel_interval(dir[seg], normal(k, x), lim);
         if (lo > hi) {
           return false;
         }
@@ -321,18 +364,19 @@ Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const std::vec
       }
       cap[k] = lo;
     }
+    cap[k] = std::min(cap[k], speed_cap[k]);
   }
   // Forward: accelerate as hard as allowed; backward: brake as hard as
   // allowed into the end at rest.
   law.x.assign(n, 0.0);
   for (std::size_t k = 0; k + 1 < n; ++k) {
-    const auto [lo, hi] = accel_interval(dir[k], curv[k], law.x[k], lim);
+    const auto [lo, hi] = accel_interval(dir[k], normal(k, law.x[k]), lim);
     (void)lo;
     law.x[k + 1] = std::clamp(law.x[k] + 2.0 * len[k] * hi, 0.0, cap[k + 1]);
   }
   law.x[n - 1] = 0.0;
   for (std::size_t k = n - 1; k-- > 0;) {
-    const auto [lo, hi] = accel_interval(dir[k], curv[k + 1], law.x[k + 1], lim);
+    const auto [lo, hi] = accel_interval(dir[k], normal(k + 1, law.x[k + 1]), lim);
     (void)hi;
     law.x[k] = std::min(law.x[k], std::max(0.0, law.x[k + 1] - 2.0 * len[k] * lo));
   }
@@ -346,6 +390,37 @@ Result<TimeLaw> time_law(const std::vector<Eigen::Vector3d>& pts, const std::vec
     law.t[k + 1] = law.t[k] + 2.0 * len[k] / v;
   }
   return law;
+}
+
+/// A sample over a limit: its index, and by how much (the largest ratio of
+/// a joint's speed or acceleration to its limit).
+struct Excess {
+  std::size_t sample = 0;
+  double ratio = 1.0;
+};
+
+/// The samples over the full limits (speed from the sample before,
+/// acceleration from the samples on either side, as check_samples).
+std::vector<Excess> find_excess(const RigDescription& rig, const std::vector<PlanSample>& s,
+                                double dt) {
+  std::vector<Excess> out;
+  const std::size_t n = s.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const JointAngles& a = s[k].angles_rad;
+    const JointAngles& prev = s[k == 0 ? 0 : k - 1].angles_rad;
+    const JointAngles& next = s[k + 1 < n ? k + 1 : n - 1].angles_rad;
+    double worst = 1.0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const JointSpec& j = rig.joints[i];
+      const double v = std::abs(a[i] - prev[i]) / dt;
+      const double acc = std::abs(next[i] - 2.0 * a[i] + prev[i]) / (dt * dt);
+      worst = std::max({worst, v / j.max_speed_rad_s, acc / j.max_accel_rad_s2});
+    }
+    if (worst > 1.0 + 1e-9) {
+      out.push_back(Excess{k, worst});
+    }
+  }
+  return out;
 }
 
 /// Checks every sample against the full limits; empty when all hold.
@@ -521,6 +596,64 @@ struct PlanAccess {
 
 namespace {
 
+/// The point of an orientation phase between the waypoints wa (at s_a) and
+/// wb (at s_b) that the samples take where the timed polyline is at
+/// fraction f of the chord from wa to wb: the one whose joint angles (IK
+/// near `near`) project onto the chord at f. Taking s_a + f (s_b - s_a)
+/// instead would move the joints along the exact path at a rate that jumps
+/// from one segment to the next wherever the joints' rate of change along
+/// the path varies (close to a singular pose), an acceleration the time law
+/// never sees. nullopt when the IK fails.
+std::optional<JointAngles> exact_sample(const RigDescription& rig, const OrientationPhase& phase,
+                                        double s_a, double s_b, const JointAngles& wa,
+                                        const JointAngles& wb, double f, const JointAngles& near) {
+  const Eigen::Vector3d a(wa[0], wa[1], wa[2]);
+  const Eigen::Vector3d d = Eigen::Vector3d(wb[0], wb[1], wb[2]) - a;
+  const double len2 = d.squaredNorm();
+  // Regula falsi (the Illinois variant) on g(s) = progress - f, which is
+  // -f at s_a and 1 - f at s_b.
+  double lo = s_a;
+  double hi = s_b;
+  double g_lo = -f;
+  double g_hi = 1.0 - f;
+  double s = s_a + f * (s_b - s_a);
+  std::optional<JointAngles> best;
+  int side = 0;
+  constexpr int kMaxIterations = 40;
+  constexpr double kProgressTolerance_rad = 1e-12;
+  for (int it = 0; it < kMaxIterations; ++it) {
+    auto j = solve_ik_within_limits(rig, phase.at(s), near);
+    if (!j) {
+      return std::nullopt;
+    }
+    best = *j;
+    const double g = (Eigen::Vector3d((*j)[0], (*j)[1], (*j)[2]) - a).dot(d) / len2 - f;
+    if (std::abs(g) * std::sqrt(len2) <= kProgressTolerance_rad || hi - lo <= 1e-15) {
+      break;
+    }
+    if (g < 0.0) {
+      lo = s;
+      g_lo = g;
+      if (side == -1) {
+        g_hi *= 0.5;
+      }
+      side = -1;
+    } else {
+      hi = s;
+      g_hi = g;
+      if (side == 1) {
+        g_lo *= 0.5;
+      }
+      side = 1;
+    }
+    s = lo - g_lo * (hi - lo) / (g_hi - g_lo);
+    if (!(s > lo && s < hi)) {
+      s = 0.5 * (lo + hi);
+    }
+  }
+  return best;
+}
+
 Result<Plan> time_plan(const RigDescription& rig, const Builder& b, const Rotation& q_target,
                        const SwingSpin& split, const PlanOptions& options) {
   // Drop repeated waypoints (a zero-length segment has no direction).
@@ -569,15 +702,23 @@ Result<Plan> time_plan(const RigDescription& rig, const Builder& b, const Rotati
     stops[k] = pts[k].kind != pts[k + 1].kind;
   }
 
-  std::string failure;
-  double fraction = options.limit_fraction;
-  for (int attempt = 0; attempt < 4; ++attempt, fraction *= 0.8) {
-    Limits lim;
-    for (std::size_t i = 0; i < 3; ++i) {
-      lim.speed[i] = fraction * rig.joints[i].max_speed_rad_s;
-      lim.accel[i] = fraction * rig.joints[i].max_accel_rad_s2;
-    }
-    auto law = time_law(poly, stops, lim);
+  Limits lim;
+  for (std::size_t i = 0; i < 3; ++i) {
+    lim.speed[i] = options.limit_fraction * rig.joints[i].max_speed_rad_s;
+    lim.accel[i] = options.limit_fraction * rig.joints[i].max_accel_rad_s2;
+  }
+  // The time law models the path's turns at its waypoints; the samples
+  // follow the exact path, which may turn between two of them (where a
+  // joint meets its limit on a singular pose and the other aligned joint
+  // takes over). Where a sample still exceeds a limit, the squared speed at
+  // the waypoints under it is capped in proportion and the plan is timed
+  // again: locally, so that the rest of the move keeps its speed.
+  std::vector<double> speed_cap(pts.size(), kInf);
+  std::vector<double> sample_lambda;
+  constexpr int kMaxRetimes = 16;
+  const double dt = options.period_s;
+  for (int attempt = 0; attempt < kMaxRetimes; ++attempt) {
+    auto law = time_law(poly, stops, lim, options.period_s, speed_cap);
     if (!law) {
       return law.error();
     }
@@ -589,10 +730,11 @@ Result<Plan> time_plan(const RigDescription& rig, const Builder& b, const Rotati
                        " s (the path runs close to a singular pose, where the joints must turn "
                        "far for little motion)"};
     }
-    const double dt = options.period_s;
     const auto ticks = static_cast<std::size_t>(std::ceil(duration / dt));
     samples.clear();
     samples.reserve(ticks + 1);
+    sample_lambda.clear();
+    sample_lambda.reserve(ticks + 1);
     std::size_t seg = 0;
     JointAngles prev = pts.front().angles;
     for (std::size_t n = 0; n <= ticks; ++n) {
@@ -616,7 +758,8 @@ Result<Plan> time_plan(const RigDescription& rig, const Builder& b, const Rotati
         // previous sample (continuous), instead of the polyline's chord.
         const OrientationPhase& ph = b.phases()[static_cast<std::size_t>(wb.phase)];
         const double s0 = wa.phase == wb.phase ? wa.s : 0.0;
-        auto exact = solve_ik_within_limits(rig, ph.at(s0 + f * (wb.s - s0)), prev);
+        const std::optional<JointAngles> exact =
+            exact_sample(rig, ph, s0, wb.s, wa.angles, wb.angles, f, prev);
         if (exact && max_joint_move(*exact, angles) <= 2.0 * kJointStepRad) {
           angles = *exact;
         }
@@ -625,13 +768,37 @@ Result<Plan> time_plan(const RigDescription& rig, const Builder& b, const Rotati
         angles = pts.back().angles;
       }
       samples.push_back(PlanSample{static_cast<double>(n) * dt, angles, wb.kind});
+      sample_lambda.push_back(law->lambda[seg] + f * len);
       prev = angles;
     }
-    failure = check_samples(rig, samples, dt, peak_speed, peak_accel);
-    if (failure.empty()) {
-      return PlanAccess::make(std::move(samples), dt, q_target, split, options.mode, peak_speed,
-                              peak_accel);
+    const std::vector<Excess> excess = find_excess(rig, samples, dt);
+    if (excess.empty()) {
+      break;
     }
+    for (const Excess& e : excess) {
+      // The waypoints from the one before the sample before to the one
+      // after the sample after.
+      const double lo = sample_lambda[e.sample == 0 ? 0 : e.sample - 1];
+      const double hi = sample_lambda[std::min(e.sample + 1, sample_lambda.size() - 1)];
+      auto first = std::lower_bound(law->lambda.begin(), law->lambda.end(), lo);
+      if (first != law->lambda.begin()) {
+        --first;
+      }
+      auto last = std::upper_bound(law->lambda.begin(), law->lambda.end(), hi);
+      if (last != law->lambda.end()) {
+        ++last;
+      }
+      const double scale = options.limit_fraction / e.ratio;
+      for (auto it = first; it != last; ++it) {
+        const auto v = static_cast<std::size_t>(it - law->lambda.begin());
+        speed_cap[v] = std::min(speed_cap[v], law->x[v] * scale * scale);
+      }
+    }
+  }
+  const std::string failure = check_samples(rig, samples, dt, peak_speed, peak_accel);
+  if (failure.empty()) {
+    return PlanAccess::make(std::move(samples), dt, q_target, split, options.mode, peak_speed,
+                            peak_accel);
   }
   return Error{ErrorCode::out_of_range,
                "the plan cannot be executed within the limits: " + failure};

@@ -320,11 +320,11 @@ Tally run_random_plans(const RigDescription& rig, PlanMode mode, int cases, doub
     auto plan = plan_motion(rig, start, target, options);
     if (!plan) {
       // A reachable target may still be refused when its path leaves the
-      // limits, forces a jump between IK branches, or cannot be timed.
+      // limits or forces a jump between IK branches; never because the
+      // planner's own timing fails its check ("cannot be executed").
       ++tally.refused;
       const std::string& msg = plan.error().message;
-      const bool names_reason = msg.find(" phase") != std::string::npos ||
-                                msg.find("cannot be executed") != std::string::npos;
+      const bool names_reason = msg.find(" phase") != std::string::npos;
       bool confirmed = names_reason;
       if (msg.find("leaves the rig's limits at ") != std::string::npos) {
         confirmed = refusal_confirmed(rig, ReferencePath(fk(rig, start), target), msg);

@@ -17,10 +17,13 @@
 //     Dubowsky, J. S. Gibson, Int. J. Robotics Research 4(3), 1985; K. G.
 //     Shin, N. D. McKay, IEEE Trans. Autom. Control 30(6), 1985), planned at
 //     a margin below the limits;
-//  4. sampling at the loop period with exact IK of the orientation path,
+//  4. sampling at the loop period with exact IK of the orientation path
+//     (at the point whose joint angles project onto the timed polyline),
 //     and a final check of every sample's joint angle, speed and
-//     acceleration (finite differences) against the full limits. A plan
-//     that fails the check is retimed with a wider margin, then refused.
+//     acceleration (finite differences) against the full limits. Where
+//     samples fail the check (the exact path turning between two
+//     waypoints), the speed there is lowered and the plan retimed; a plan
+//     still failing after a bounded number of retimings is refused.
 //
 // Planning allocates and is not real-time safe; Plan::at_tick is.
 #pragma once
