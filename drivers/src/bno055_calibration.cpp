@@ -5,7 +5,6 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <sstream>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -16,6 +15,9 @@ namespace swingspin::drivers::bno055 {
 namespace {
 
 constexpr std::string_view kFormatLine = "format bno055-calibration-1";
+// A profile file is about 300 bytes; a file larger than this is not one and
+// is refused unread (a path to a log or a device by mistake).
+constexpr std::size_t kMaxFileBytes = std::size_t{64} << 10U;
 
 struct Key {
   std::string_view name;
@@ -184,12 +186,18 @@ Result<CalibrationProfile> load_calibration_file(const std::filesystem::path& pa
     return Error{ErrorCode::io,
                  "cannot open calibration file " + path.string() + ": " + std::strerror(errno)};
   }
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::string text(kMaxFileBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
   if (in.bad()) {
     return Error{ErrorCode::io, "cannot read calibration file " + path.string()};
   }
-  return parse_calibration_file(text.str(), path.string());
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxFileBytes) {
+    return Error{ErrorCode::out_of_range, "calibration file " + path.string() + " is larger than " +
+                                              std::to_string(kMaxFileBytes) +
+                                              " bytes: not a BNO055 calibration profile"};
+  }
+  return parse_calibration_file(text, path.string());
 }
 
 Status save_calibration_file(const std::filesystem::path& path, const CalibrationProfile& profile,

@@ -692,6 +692,46 @@ TEST(BadRigFile, NonPositivePerDeg) {
                "joint[1].servo.per_deg");
 }
 
+TEST(BadRigFile, ServoUnitsPerDegreeOutsidePhysicalRange) {
+  // 1e-300 us/deg: the joint could never move (the drive exited 0
+  // with a 90 deg error); 1e-300 maps every limit onto the zero.
+  const Edited tiny = edit(kValid, 1, "per_deg = 10", "per_deg = 1e-300");
+  expect_error(tiny, ErrorCode::out_of_range, "joint[1].servo.per_deg");
+  EXPECT_THAT(parse_rig(tiny.text, kFile).error().message,
+              HasSubstr("0.1..1000 us per joint degree"));
+  expect_error(edit(kValid, 2, "per_deg = 10.0", "per_deg = 0.099"), ErrorCode::out_of_range,
+               "joint[2].servo.per_deg");
+  expect_error(edit(kValid, 3, "per_deg = 10.0", "per_deg = 1000.5"), ErrorCode::out_of_range,
+               "joint[3].servo.per_deg");
+}
+
+TEST(BadRigFile, SpeedAndAccelerationOutsidePhysicalRange) {
+  const Edited fast = edit(kValid, 2, "max_speed_deg_s = 400.0", "max_speed_deg_s = 1e308");
+  expect_error(fast, ErrorCode::out_of_range, "joint[2].max_speed_deg_s");
+  EXPECT_THAT(parse_rig(fast.text, kFile).error().message, HasSubstr("0.1..3600 deg/s"));
+  expect_error(edit(kValid, 1, "max_speed_deg_s = 400.0", "max_speed_deg_s = 0.05"),
+               ErrorCode::out_of_range, "joint[1].max_speed_deg_s");
+  const Edited hard = edit(kValid, 3, "max_accel_deg_s2 = 4000.0", "max_accel_deg_s2 = 1e308");
+  expect_error(hard, ErrorCode::out_of_range, "joint[3].max_accel_deg_s2");
+  EXPECT_THAT(parse_rig(hard.text, kFile).error().message, HasSubstr("1..1000000 deg/s^2"));
+  expect_error(edit(kValid, 1, "max_accel_deg_s2 = 4000.0", "max_accel_deg_s2 = 0.5"),
+               ErrorCode::out_of_range, "joint[1].max_accel_deg_s2");
+}
+
+TEST(RigFileRanges, TheEndsOfThePhysicalRangesAreAccepted) {
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"max_speed_deg_s = 400.0", "max_speed_deg_s = 0.1"},
+        {"max_speed_deg_s = 400.0", "max_speed_deg_s = 3600"},
+        {"max_accel_deg_s2 = 4000.0", "max_accel_deg_s2 = 1"},
+        {"max_accel_deg_s2 = 4000.0", "max_accel_deg_s2 = 1e6"}}) {
+    auto rig = parse_rig(edit(kValid, 2, from, to).text, kFile);
+    EXPECT_TRUE(rig) << to << ": " << rig.error().message;
+  }
+  // 0.1 us/deg over the joint's 200 deg is 20 us: inside the servo's range.
+  auto slow = parse_rig(edit(kValid, 1, "per_deg = 10", "per_deg = 0.1").text, kFile);
+  EXPECT_TRUE(slow) << slow.error().message;
+}
+
 TEST(BadRigFile, HumerusFrameThatIsNotOrthonormal) {
   // Unit vectors, but F2 leans 37 deg towards F1.
   expect_error(edit(kValid, 0, "F2 = [0.0, 1.0, 0.0]", "F2 = [0.6, 0.8, 0.0]"),

@@ -1,8 +1,6 @@
 #include "swingspin/rigfile/devices.hpp"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <utility>
 
@@ -190,6 +188,9 @@ Result<GpioLineConfig> read_gpio(const TableReader& t, bool is_estop) {
 }  // namespace
 
 Result<RigDevices> parse_rig_devices(std::string_view toml_text, const std::string& source_name) {
+  if (auto shape = detail::check_toml_shape(toml_text, source_name); !shape) {
+    return shape.error();
+  }
   toml::table document;
   try {
     document = toml::parse(toml_text, std::string_view(source_name));
@@ -262,13 +263,11 @@ Result<RigDevices> parse_rig_devices(std::string_view toml_text, const std::stri
 }
 
 Result<RigDevices> load_rig_devices(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return Error{ErrorCode::not_found, "cannot open rig file " + path};
+  auto text = detail::read_text_file(path, detail::kMaxTomlFileBytes, "rig file");
+  if (!text) {
+    return text.error();
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_rig_devices(text.str(), path);
+  return parse_rig_devices(*text, path);
 }
 
 }  // namespace swingspin::rigfile

@@ -1,11 +1,16 @@
 #include "swingspin/rigfile/rig_edit.hpp"
 
+#include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <utility>
 #include <vector>
+
+#include <toml++/toml.h>
 
 #include "swingspin/rigfile/rigfile.hpp"
 #include "toml_fields.hpp"
@@ -13,73 +18,52 @@
 namespace swingspin::rigfile {
 namespace {
 
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) {
-    s.remove_prefix(1);
+// The byte offset of a toml++ source position (1-based line, and 1-based
+// column counted in UTF-8 code points), or npos when it lies outside.
+std::size_t byte_offset(std::string_view text, const toml::source_position& at) {
+  std::size_t pos = 0;
+  for (std::uint32_t line = 1; line < at.line; ++line) {
+    pos = text.find('\n', pos);
+    if (pos == std::string_view::npos) {
+      return std::string_view::npos;
+    }
+    ++pos;
   }
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
-    s.remove_suffix(1);
+  for (std::uint32_t column = 1; column < at.column; ++column) {
+    if (pos >= text.size() || text[pos] == '\n') {
+      return std::string_view::npos;
+    }
+    ++pos;
+    while (pos < text.size() && (static_cast<unsigned char>(text[pos]) & 0xC0U) == 0x80U) {
+      ++pos;  // a continuation byte of the same code point
+    }
   }
-  return s;
+  return pos;
 }
 
-// The table header a line opens ("joint.servo" for "[joint.servo]",
-// "joint" for "[[joint]]"), or empty when it is not a header.
-std::string header_of(std::string_view line) {
-  std::string_view t = trim(line);
-  if (t.empty() || t.front() != '[') {
-    return {};
+// A servo zero as the file will hold it: whole numbers with one decimal,
+// as the shipped rigs write them, else the shortest text that reads back
+// to the same double.
+std::string number_text(double v) {
+  if (std::abs(v - std::round(v)) < 1e-9 && std::abs(v) < 1e9) {
+    std::array<char, 32> buf{};
+    std::snprintf(buf.data(), buf.size(), "%.1f", std::round(v));
+    return buf.data();
   }
-  const std::size_t comment = t.find('#');
-  if (comment != std::string_view::npos) {
-    t = trim(t.substr(0, comment));
-  }
-  while (!t.empty() && (t.front() == '[' || t.front() == ' ')) {
-    t.remove_prefix(1);
-  }
-  while (!t.empty() && (t.back() == ']' || t.back() == ' ')) {
-    t.remove_suffix(1);
-  }
-  return std::string(t);
-}
-
-// True when the line assigns `key` (bare key at the start of the line).
-bool assigns(std::string_view line, std::string_view key) {
-  const std::string_view t = trim(line);
-  if (t.substr(0, key.size()) != key) {
-    return false;
-  }
-  const std::string_view rest = trim(t.substr(key.size()));
-  return !rest.empty() && rest.front() == '=';
-}
-
-// The line with its value replaced, keeping indentation and a trailing
-// comment (aligned where it was, when the new value fits).
-std::string replace_value(std::string_view line, std::string_view key, const std::string& value) {
-  const std::size_t start = line.find(key);
-  const std::size_t eq = line.find('=', start);
-  const std::size_t comment = line.find('#', eq);
-  std::string out(line.substr(0, eq + 1));
-  out += ' ';
-  out += value;
-  if (comment != std::string_view::npos) {
-    const std::size_t pad = comment > out.size() ? comment - out.size() : 1;
-    out.append(std::max<std::size_t>(pad, 1), ' ');
-    out += line.substr(comment);
+  std::array<char, 32> buf{};
+  const auto written = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  std::string out(buf.data(), written.ptr);
+  if (out.find_first_of(".e") == std::string::npos) {
+    out += ".0";
   }
   return out;
 }
 
-std::string number_text(double v) {
-  // Whole numbers with one decimal (as the shipped rigs write them), else
-  // the shortest round trip.
-  if (std::abs(v - std::round(v)) < 1e-9 && std::abs(v) < 1e9) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.1f", std::round(v));
-    return buf;
-  }
-  return detail::format_number(v);
-}
+struct Replacement {
+  std::size_t begin = 0;
+  std::size_t end = 0;
+  std::string text;
+};
 
 }  // namespace
 
@@ -91,54 +75,54 @@ Result<std::string> edit_servo_calibration(std::string_view text, const std::str
   if (c.direction != 1 && c.direction != -1) {
     return Error{ErrorCode::out_of_range, source_name + ": the new direction must be 1 or -1"};
   }
-  std::vector<std::string> lines;
-  {
-    std::size_t pos = 0;
-    while (pos <= text.size()) {
-      const std::size_t nl = text.find('\n', pos);
-      if (nl == std::string_view::npos) {
-        lines.emplace_back(text.substr(pos));
-        break;
-      }
-      lines.emplace_back(text.substr(pos, nl - pos));
-      pos = nl + 1;
+  if (auto shape = detail::check_toml_shape(text, source_name); !shape) {
+    return shape.error();
+  }
+  // The values to replace, found by the parser (never by scanning lines: a
+  // multi-line string may hold text that looks like a table).
+  toml::table document;
+  try {
+    document = toml::parse(text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    return detail::located_error(ErrorCode::parse, source_name, e.source().begin.line,
+                                 "TOML syntax error: " + std::string(e.description()));
+  }
+  const std::string servo_path = "joint[" + std::to_string(joint_index + 1) + "].servo";
+  const toml::table* servo = nullptr;
+  if (const toml::array* joints = document["joint"].as_array();
+      joints != nullptr && joint_index < joints->size()) {
+    if (const toml::table* joint = joints->get(joint_index)->as_table(); joint != nullptr) {
+      servo = (*joint)["servo"].as_table();
     }
   }
-  std::size_t joints_seen = 0;
-  bool in_target = false;
-  bool zero_done = false;
-  bool direction_done = false;
-  for (std::string& line : lines) {
-    const std::string h = header_of(line);
-    if (!h.empty()) {
-      if (h == "joint") {
-        ++joints_seen;
-      }
-      in_target = h == "joint.servo" && joints_seen == joint_index + 1;
-      continue;
-    }
-    if (!in_target) {
-      continue;
-    }
-    if (assigns(line, "zero")) {
-      line = replace_value(line, "zero", number_text(c.zero_units));
-      zero_done = true;
-    } else if (assigns(line, "direction")) {
-      line = replace_value(line, "direction", std::to_string(c.direction));
-      direction_done = true;
-    }
+  if (servo == nullptr) {
+    return Error{ErrorCode::parse,
+                 source_name + ": " + servo_path + ": no such table (the file has no [[joint]] " +
+                     std::to_string(joint_index + 1) + " with a [joint.servo] table)"};
   }
-  if (!zero_done || !direction_done) {
-    return Error{ErrorCode::parse, source_name + ": joint[" + std::to_string(joint_index + 1) +
-                                       "].servo: no " + (zero_done ? "direction" : "zero") +
-                                       " key to replace (the file must spell both out)"};
-  }
-  std::string out;
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    out += lines[i];
-    if (i + 1 < lines.size()) {
-      out += '\n';
+  std::vector<Replacement> edits;
+  for (const auto& [key, value] :
+       {std::pair<std::string_view, std::string>{"zero", number_text(c.zero_units)},
+        {"direction", std::to_string(c.direction)}}) {
+    const toml::node* node = servo->get(key);
+    if (node == nullptr) {
+      return Error{ErrorCode::parse, source_name + ": " + servo_path + ": no " + std::string(key) +
+                                         " key to replace (the file must spell both out)"};
     }
+    const std::size_t begin = byte_offset(text, node->source().begin);
+    const std::size_t end = byte_offset(text, node->source().end);
+    if (begin == std::string_view::npos || end == std::string_view::npos || end <= begin) {
+      return Error{ErrorCode::parse, source_name + ": " + servo_path + "." + std::string(key) +
+                                         ": cannot locate its value in the text"};
+    }
+    edits.push_back(Replacement{begin, end, value});
+  }
+  // From the back, so that the offsets in front stay valid.
+  std::sort(edits.begin(), edits.end(),
+            [](const Replacement& a, const Replacement& b) { return a.begin > b.begin; });
+  std::string out(text);
+  for (const Replacement& r : edits) {
+    out.replace(r.begin, r.end - r.begin, r.text);
   }
   // The edited file must still describe a valid rig.
   auto rig = parse_rig(out, source_name);
@@ -151,14 +135,11 @@ Result<std::string> edit_servo_calibration(std::string_view text, const std::str
 
 Status write_servo_calibration(const std::string& path, std::size_t joint_index,
                                const ServoCalibration& c) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return Error{ErrorCode::not_found, "cannot open rig file " + path};
+  auto text = detail::read_text_file(path, detail::kMaxTomlFileBytes, "rig file");
+  if (!text) {
+    return text.error();
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  in.close();
-  auto edited = edit_servo_calibration(text.str(), path, joint_index, c);
+  auto edited = edit_servo_calibration(*text, path, joint_index, c);
   if (!edited) {
     return edited.error();
   }

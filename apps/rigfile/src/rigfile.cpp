@@ -6,8 +6,6 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -47,6 +45,20 @@ constexpr double kMaxLength_m = 2.0;
 constexpr double kMaxLimit_deg = 360.0;
 // Rounding allowed when joint limits map exactly onto the servo's ends.
 constexpr double kUnitsSlack = 1e-9;
+// Physical ranges (rigs/README.md, "Plausible values"): outside them a value
+// is a slip of the keyboard or of the unit, not a servo.
+// Servo units per joint degree: a hobby servo turns about 0.1 deg per us
+// (10 us/deg), a Dynamixel 11.4 counts/deg; gearing moves that by a factor
+// of ten or so either way. Below 0.1 one unit of the servo is more than 10
+// deg of the joint, which cannot be positioned.
+constexpr double kMinPerDeg = 0.1;
+constexpr double kMaxPerDeg = 1000.0;
+// Joint speed: the fastest hobby servos turn 60 deg in 0.03 s (2000 deg/s).
+constexpr double kMinSpeed_deg_s = 0.1;
+constexpr double kMaxSpeed_deg_s = 3600.0;
+// Joint acceleration: 2000 deg/s reached within 2 ms.
+constexpr double kMinAccel_deg_s2 = 1.0;
+constexpr double kMaxAccel_deg_s2 = 1e6;
 
 struct BusInfo {
   BusKind kind;
@@ -151,6 +163,13 @@ Result<ParsedServo> read_servo(const TableReader& s, double min_deg, double max_
                        " per joint degree; the sign goes in "
                        "`direction`), got " +
                        format_number(*per_deg));
+  }
+  if (*per_deg < kMinPerDeg || *per_deg > kMaxPerDeg) {
+    return s.error(ErrorCode::out_of_range, "per_deg",
+                   "must lie within " + format_number(kMinPerDeg) + ".." +
+                       format_number(kMaxPerDeg) + " " + unit_name + " per joint degree, got " +
+                       format_number(*per_deg) + " (a hobby servo is about 10 us/deg, a " +
+                       "Dynamixel 11.4 counts/deg)");
   }
   auto direction = s.integer_or("direction", 1);
   if (!direction) {
@@ -259,17 +278,19 @@ Result<ParsedJoint> read_joint(const TableReader& j) {
   if (!speed) {
     return speed.error();
   }
-  if (!(*speed > 0.0)) {
+  if (!(*speed >= kMinSpeed_deg_s && *speed <= kMaxSpeed_deg_s)) {
     return j.error(ErrorCode::out_of_range, "max_speed_deg_s",
-                   "must be positive, got " + format_number(*speed));
+                   "must lie within " + format_number(kMinSpeed_deg_s) + ".." +
+                       format_number(kMaxSpeed_deg_s) + " deg/s, got " + format_number(*speed));
   }
   auto accel = j.number("max_accel_deg_s2");
   if (!accel) {
     return accel.error();
   }
-  if (!(*accel > 0.0)) {
+  if (!(*accel >= kMinAccel_deg_s2 && *accel <= kMaxAccel_deg_s2)) {
     return j.error(ErrorCode::out_of_range, "max_accel_deg_s2",
-                   "must be positive, got " + format_number(*accel));
+                   "must lie within " + format_number(kMinAccel_deg_s2) + ".." +
+                       format_number(kMaxAccel_deg_s2) + " deg/s^2, got " + format_number(*accel));
   }
   auto servo_table = j.table("servo");
   if (!servo_table) {
@@ -539,6 +560,9 @@ std::string line_text(std::string_view text, std::uint32_t line) {
 }  // namespace
 
 Result<RigDescription> parse_rig(std::string_view toml_text, const std::string& source_name) {
+  if (auto shape = detail::check_toml_shape(toml_text, source_name); !shape) {
+    return shape.error();
+  }
   toml::table document;
   try {
     document = toml::parse(toml_text, std::string_view(source_name));
@@ -585,27 +609,11 @@ Result<RigDescription> parse_rig(std::string_view toml_text, const std::string& 
 }
 
 Result<RigDescription> load_rig_file(const std::string& path) {
-  if (path.empty()) {
-    return Error{ErrorCode::not_found, "no rig file given (the path is empty)"};
+  auto text = detail::read_text_file(path, detail::kMaxTomlFileBytes, "rig file");
+  if (!text) {
+    return text.error();
   }
-  std::error_code ec;
-  const std::filesystem::file_status status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) {
-    return Error{ErrorCode::not_found, "rig file not found: " + path};
-  }
-  if (std::filesystem::is_directory(status)) {
-    return Error{ErrorCode::not_found, "rig file " + path + " is a directory, not a file"};
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return Error{ErrorCode::not_found, "cannot open rig file " + path};
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) {
-    return Error{ErrorCode::not_found, "cannot read rig file " + path};
-  }
-  return parse_rig(text.str(), path);
+  return parse_rig(*text, path);
 }
 
 std::string default_rig_path() {

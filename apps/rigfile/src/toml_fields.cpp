@@ -4,7 +4,10 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <optional>
+#include <system_error>
 #include <utility>
 
 namespace swingspin::rigfile::detail {
@@ -83,6 +86,191 @@ std::string format_number(double value) {
   const auto written = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
                                      std::chars_format::general, 10);
   return {buffer.data(), written.ptr};
+}
+
+namespace {
+
+// The text of a key for a message: its first characters, trimmed.
+std::string key_preview(std::string_view segment) {
+  while (!segment.empty() && (segment.front() == ' ' || segment.front() == '\t')) {
+    segment.remove_prefix(1);
+  }
+  while (!segment.empty() &&
+         (segment.back() == ' ' || segment.back() == '\t' || segment.back() == '\r')) {
+    segment.remove_suffix(1);
+  }
+  constexpr std::size_t kShown = 40;
+  std::string out(segment.substr(0, kShown));
+  if (segment.size() > kShown) {
+    out += "...";
+  }
+  return out;
+}
+
+// The end of the string that starts at `i` (a quote), past its closing
+// quote; `line` counts the line breaks inside. A single-line string ends at
+// a line break (left unconsumed) when it has no closing quote.
+std::size_t skip_string(std::string_view text, std::size_t i, std::uint32_t& line) {
+  const char quote = text[i];
+  const bool basic = quote == '"';
+  const bool multi = text.substr(i, 3) == std::string_view(basic ? "\"\"\"" : "'''");
+  std::size_t j = i + (multi ? 3 : 1);
+  while (j < text.size()) {
+    const char c = text[j];
+    if (basic && c == '\\') {
+      j += 2;  // the escaped character (a line break after it still counts below)
+      if (j - 1 < text.size() && text[j - 1] == '\n') {
+        ++line;
+      }
+      continue;
+    }
+    if (c == '\n') {
+      if (!multi) {
+        return j;
+      }
+      ++line;
+    } else if (c == quote) {
+      if (!multi) {
+        return j + 1;
+      }
+      if (text.substr(j, 3) == text.substr(i, 3)) {
+        // Up to two quotes may stand just before the closing three.
+        std::size_t run = 3;
+        while (run < 5 && j + run < text.size() && text[j + run] == quote) {
+          ++run;
+        }
+        return j + run;
+      }
+    }
+    ++j;
+  }
+  return text.size();
+}
+
+}  // namespace
+
+Status check_toml_shape(std::string_view text, std::string_view source) {
+  if (text.size() > kMaxTomlFileBytes) {
+    return located_error(ErrorCode::out_of_range, source, 1,
+                         "larger than " + std::to_string(kMaxTomlFileBytes) +
+                             " bytes (1 MiB): not a file this program reads");
+  }
+  std::uint32_t line = 1;
+  std::size_t nesting = 0;        // open arrays and inline tables
+  bool in_header = false;         // between a header's [ and its line's end
+  bool line_has_content = false;  // a character other than blanks on this line
+  std::size_t segment_start = 0;  // text since the last , = [ ] { } or line break
+  std::uint32_t segment_line = 1;
+  std::size_t dots = 0;  // dots outside strings in that text
+  Status result;         // the first error found, once found
+  const auto end_segment = [&](std::size_t at) {
+    if (result.ok() && dots + 1 > kMaxKeyParts) {
+      result = located_error(ErrorCode::out_of_range, source, segment_line,
+                             "a key of " + std::to_string(dots + 1) + " parts (`" +
+                                 key_preview(text.substr(segment_start, at - segment_start)) +
+                                 "`): table headers and dotted keys may have at most " +
+                                 std::to_string(kMaxKeyParts) + " parts in this file");
+    }
+    dots = 0;
+    segment_start = at + 1;
+    segment_line = line;
+  };
+  std::size_t i = 0;
+  while (i < text.size() && result.ok()) {
+    const char c = text[i];
+    switch (c) {
+      case '\n':
+        end_segment(i);
+        ++line;
+        segment_line = line;
+        in_header = false;
+        line_has_content = false;
+        ++i;
+        continue;
+      case '#':
+        while (i < text.size() && text[i] != '\n') {
+          ++i;
+        }
+        continue;
+      case '"':
+      case '\'':
+        line_has_content = true;
+        i = skip_string(text, i, line);
+        continue;
+      case '[':
+      case '{':
+        end_segment(i);
+        if (c == '[' && nesting == 0 && (!line_has_content || in_header)) {
+          in_header = true;  // [table] or [[array.of.tables]]
+        } else if (++nesting > kMaxValueNesting) {
+          result = located_error(ErrorCode::out_of_range, source, line,
+                                 "arrays and inline tables nested more than " +
+                                     std::to_string(kMaxValueNesting) + " deep");
+        }
+        break;
+      case ']':
+      case '}':
+        end_segment(i);
+        if (!in_header && nesting > 0) {
+          --nesting;
+        }
+        break;
+      case ',':
+      case '=':
+        end_segment(i);
+        break;
+      case '.':
+        ++dots;
+        break;
+      default:
+        break;
+    }
+    if (c != ' ' && c != '\t' && c != '\r') {
+      line_has_content = true;
+    }
+    ++i;
+  }
+  end_segment(text.size());
+  return result;
+}
+
+Result<std::string> read_text_file(const std::string& path, std::size_t max_bytes,
+                                   std::string_view what) {
+  const std::string name(what);
+  if (path.empty()) {
+    return Error{ErrorCode::not_found, "no " + name + " given (the path is empty)"};
+  }
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) {
+    return Error{ErrorCode::not_found, name + " not found: " + path};
+  }
+  if (std::filesystem::is_directory(status)) {
+    return Error{ErrorCode::not_found, name + " " + path + " is a directory, not a file"};
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return Error{ErrorCode::not_found, "cannot open " + name + " " + path};
+  }
+  // In chunks, so that a large cap costs memory only for what is there.
+  std::string text;
+  constexpr std::size_t kChunk = std::size_t{64} << 10U;
+  while (in && text.size() <= max_bytes) {
+    const std::size_t old = text.size();
+    const std::size_t want = std::min(kChunk, max_bytes + 1 - old);
+    text.resize(old + want);
+    in.read(text.data() + old, static_cast<std::streamsize>(want));
+    text.resize(old + static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) {
+    return Error{ErrorCode::not_found, "cannot read " + name + " " + path};
+  }
+  if (text.size() > max_bytes) {
+    return Error{ErrorCode::out_of_range, name + " " + path + " is larger than " +
+                                              std::to_string(max_bytes) +
+                                              " bytes: refused (not a file this program writes)"};
+  }
+  return text;
 }
 
 TableReader::TableReader(const toml::table& table, std::string path, std::string header,

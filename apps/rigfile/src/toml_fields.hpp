@@ -23,8 +23,33 @@ namespace swingspin::rigfile::detail {
 Error located_error(ErrorCode code, std::string_view source, std::uint32_t line,
                     std::string_view what);
 
-/// A double in its shortest round-trip form ("1500", "0.3", "nan").
+/// A double for messages, to 10 significant digits ("1500", "0.3", "nan").
 std::string format_number(double value);
+
+/// The TOML files the program reads (rig files, calibration files) are
+/// hand-sized: a few kilobytes. Anything larger is refused unread.
+inline constexpr std::size_t kMaxTomlFileBytes = std::size_t{1} << 20U;
+/// The most parts a key may have, in a table header ([a.b.c]) or a dotted
+/// key (a.b.c = 1); a rig file needs 3 ([devices.sensor], servo.bus).
+inline constexpr std::size_t kMaxKeyParts = 8;
+/// The deepest nesting of arrays and inline tables (a rig file needs 1).
+inline constexpr std::size_t kMaxValueNesting = 16;
+
+/// Checks TOML text before it reaches the parser, which recurses once per
+/// level of nesting and overflows the stack on a key of some ten thousand
+/// parts: out_of_range for text over kMaxTomlFileBytes, for a key of more
+/// than kMaxKeyParts parts or arrays and inline tables nested deeper than
+/// kMaxValueNesting ("source:line: ..."). It over-counts, never under: every
+/// dot outside strings and comments between two of , = [ ] { } or a line
+/// break counts as a key separator (a valid value has at most one).
+Status check_toml_shape(std::string_view text, std::string_view source);
+
+/// Reads the file at `path` whole when it is at most `max_bytes` long,
+/// never reading more than max_bytes + 1 bytes. Errors: not_found (absent,
+/// a directory, unreadable: "cannot read <what> <path>"), out_of_range
+/// (larger than max_bytes). `what` names the file in messages ("rig file").
+Result<std::string> read_text_file(const std::string& path, std::size_t max_bytes,
+                                   std::string_view what);
 
 class TableReader {
  public:

@@ -1,7 +1,10 @@
 // Writing a joint's servo calibration back into a rig file, as a builder
 // does when first assembling the model (swingspin jog): the `zero` and
 // `direction` of one [joint.servo] table are replaced in the file's text,
-// everything else (comments, layout, other keys) is kept byte for byte.
+// where the TOML parser found their values (so a table header inside a
+// multi-line string is never taken for one), everything else (comments,
+// layout, other keys) is kept byte for byte. The new zero is written as
+// the shortest text that reads back to the same number.
 // The result is parsed again before it replaces the file, and the file is
 // replaced atomically (write beside it, then rename), so a failed edit
 // loses nothing.

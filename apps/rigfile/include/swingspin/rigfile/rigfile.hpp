@@ -15,7 +15,11 @@
 //    vector components, conflicting keys (two sensor mountings);
 //  - non_finite: nan or inf where a number is needed;
 //  - out_of_range: a value outside its allowed range or set (limits, bus
-//    names, channels, servo ranges that do not cover the joint limits);
+//    names, channels, servo ranges that do not cover the joint limits,
+//    the physical ranges of per_deg, speeds and accelerations); a file over
+//    1 MiB (refused unread), a key of more than 8 parts or values nested
+//    more than 16 deep (refused before the TOML parser; rigs/README.md,
+//    "Size and nesting");
 //  - zero_length: a zero axis; coplanar_frame: adjacent parallel joint axes
 //    or a coplanar humerus frame; not_rotation: a humerus frame that is not
 //    orthonormal; reflection: a left-handed one; not_unit: a sensor
