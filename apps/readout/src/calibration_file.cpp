@@ -62,20 +62,67 @@ std::string vec3(const Eigen::Vector3d& v) {
   return array_text({v.x(), v.y(), v.z()});
 }
 
-// A TOML basic string: quotes, backslashes and control characters escaped.
-std::string quoted(std::string_view s) {
+// The length of the well-formed UTF-8 sequence at the start of `s` (1..4),
+// or 0 when it is not one (a stray continuation byte, an overlong form, a
+// surrogate, a code point above U+10FFFF, a sequence cut short).
+std::size_t utf8_sequence_length(std::string_view s) noexcept {
+  const auto b0 = static_cast<unsigned char>(s[0]);
+  if (b0 < 0x80U) {
+    return 1;
+  }
+  std::size_t n = 0;
+  unsigned char lo = 0x80U;  // the second byte's range (RFC 3629, section 4)
+  unsigned char hi = 0xBFU;
+  if (b0 >= 0xC2U && b0 <= 0xDFU) {
+    n = 2;
+  } else if (b0 >= 0xE0U && b0 <= 0xEFU) {
+    n = 3;
+    lo = b0 == 0xE0U ? 0xA0U : 0x80U;
+    hi = b0 == 0xEDU ? 0x9FU : 0xBFU;
+  } else if (b0 >= 0xF0U && b0 <= 0xF4U) {
+    n = 4;
+    lo = b0 == 0xF0U ? 0x90U : 0x80U;
+    hi = b0 == 0xF4U ? 0x8FU : 0xBFU;
+  } else {
+    return 0;
+  }
+  if (s.size() < n) {
+    return 0;
+  }
+  for (std::size_t i = 1; i < n; ++i) {
+    const auto b = static_cast<unsigned char>(s[i]);
+    if (b < (i == 1 ? lo : 0x80U) || b > (i == 1 ? hi : 0xBFU)) {
+      return 0;
+    }
+  }
+  return n;
+}
+
+// A TOML basic string that reads back as `s`: quotes, backslashes and the
+// control characters TOML refuses raw (U+0000..U+001F, U+007F) escaped.
+// TOML text is UTF-8: a byte that is not part of a well-formed sequence
+// (which no loaded file holds) is written as U+FFFD.
+std::string toml_string(std::string_view s) {
   std::string out = "\"";
-  for (const char c : s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const char c = s[i];
+    const auto u = static_cast<unsigned char>(c);
     if (c == '"' || c == '\\') {
       out += '\\';
       out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
+    } else if (u < 0x20U || u == 0x7FU) {
       std::array<char, 8> buf{};
-      std::snprintf(buf.data(), buf.size(), "\\u%04x", static_cast<unsigned>(c));
+      std::snprintf(buf.data(), buf.size(), "\\u%04X", static_cast<unsigned>(u));
       out += buf.data();
+    } else if (const std::size_t n = utf8_sequence_length(s.substr(i)); n == 0) {
+      out += "\\uFFFD";
     } else {
-      out += c;
+      out += s.substr(i, n);
+      i += n;
+      continue;
     }
+    ++i;
   }
   out += '"';
   return out;
@@ -345,9 +392,9 @@ std::string format_calibration(const SegmentCalibration& c, std::string_view cre
       << "# Quaternions are [w, x, y, z]; q_a_b maps b coordinates into a coordinates.\n\n"
       << "[calibration]\n"
       << "format = " << kCalibrationFormat << "\n"
-      << "created_utc = " << quoted(created_utc) << "\n"
-      << "pose = " << quoted(c.pose_name) << "\n"
-      << "heading_source = " << quoted(to_string(c.heading_source)) << "\n"
+      << "created_utc = " << toml_string(created_utc) << "\n"
+      << "pose = " << toml_string(c.pose_name) << "\n"
+      << "heading_source = " << toml_string(to_string(c.heading_source)) << "\n"
       << "up_world = " << vec3(c.up_world) << "\n"
       << "t_start_s = " << num(c.t_start_s) << "\n"
       << "t_end_s = " << num(c.t_end_s) << "\n\n"
@@ -414,6 +461,9 @@ Status save_calibration(const std::string& path, const SegmentCalibration& calib
 }
 
 Result<CalibrationFile> parse_calibration(std::string_view text, const std::string& source_name) {
+  if (auto shape = rigfile::detail::check_toml_shape(text, source_name); !shape) {
+    return shape.error();
+  }
   toml::table document;
   try {
     document = toml::parse(text, std::string_view(source_name));
@@ -442,17 +492,12 @@ Result<CalibrationFile> parse_calibration(std::string_view text, const std::stri
 }
 
 Result<CalibrationFile> load_calibration(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    return Error{ErrorCode::not_found, "calibration file not found: " + path};
+  auto text =
+      rigfile::detail::read_text_file(path, rigfile::detail::kMaxTomlFileBytes, "calibration file");
+  if (!text) {
+    return text.error();
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return Error{ErrorCode::not_found, "cannot read calibration file " + path};
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_calibration(text.str(), path);
+  return parse_calibration(*text, path);
 }
 
 std::string utc_timestamp_now() {

@@ -4,12 +4,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <sstream>
 #include <utility>
 
 #include "swingspin/core/angles.hpp"
+#include "toml_fields.hpp"
 
 namespace swingspin::readout_io {
 
@@ -91,11 +91,34 @@ bool row_finite(const RecordingRow& row) {
          (!row.raw->mag_uT || row.raw->mag_uT->allFinite());
   }
   if (row.angles) {
+    // Written in degrees: finite there too (1e307 rad is not).
     const RecordedAngles& a = *row.angles;
-    ok = ok && std::isfinite(a.plane_rad) && std::isfinite(a.elevation_rad) &&
-         std::isfinite(a.axial_rad) && std::isfinite(a.swing_rad) && std::isfinite(a.spin_rad);
+    for (const double v : {a.plane_rad, a.elevation_rad, a.axial_rad, a.swing_rad, a.spin_rad}) {
+      ok = ok && std::isfinite(rad_to_deg(v));
+    }
   }
   return ok;
+}
+
+// A header value as one line that reads back as written: control
+// characters become U+FFFD, the blanks at the ends (which the reader drops)
+// go.
+std::string header_value(std::string_view value) {
+  std::string out;
+  out.reserve(value.size());
+  for (const char c : value) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20U || u == 0x7FU) {
+      out += "\xEF\xBF\xBD";
+    } else {
+      out += c;
+    }
+  }
+  const std::size_t first = out.find_first_not_of(' ');
+  if (first == std::string::npos) {
+    return {};
+  }
+  return out.substr(first, out.find_last_not_of(' ') - first + 1);
 }
 
 Error located(ErrorCode code, const std::string& source, std::size_t line, std::string_view what) {
@@ -365,11 +388,10 @@ Result<RecordingWriter> RecordingWriter::create(const std::string& path,
   std::string text;
   text += kMagic;
   text += std::to_string(kRecordingFormat);
-  text += "\n# created_utc: " + header.created_utc + "\n";
-  text += "# source: " + header.source + "\n";
-  text +=
-      "# calibration: " + (header.calibration.empty() ? std::string("none") : header.calibration) +
-      "\n";
+  text += "\n# created_utc: " + header_value(header.created_utc) + "\n";
+  text += "# source: " + header_value(header.source) + "\n";
+  const std::string calibration = header_value(header.calibration);
+  text += "# calibration: " + (calibration.empty() ? std::string("none") : calibration) + "\n";
   if (header.mounting) {
     const SensorMounting& m = *header.mounting;
     text += mounting_line("q_humerus_imu", m.q_humerus_imu);
@@ -539,13 +561,11 @@ Result<Recording> parse_recording(std::string_view text, const std::string& sour
 }
 
 Result<Recording> read_recording(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return Error{ErrorCode::not_found, "cannot open recording " + path};
+  auto text = rigfile::detail::read_text_file(path, kMaxRecordingFileBytes, "recording");
+  if (!text) {
+    return text.error();
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_recording(text.str(), path);
+  return parse_recording(*text, path);
 }
 
 }  // namespace swingspin::readout_io

@@ -40,6 +40,12 @@
 // bit). A quaternion is accepted when its norm is within 1e-6 of 1 (a
 // person may type one with six decimals) and renormalised.
 //
+// Pose names and created_utc are any text: written as TOML strings with
+// every control character escaped (a byte that is not UTF-8 becomes
+// U+FFFD), so whatever loads is written back in a form that loads. A file
+// over 1 MiB, a key of more than 8 parts or values nested more than 16 deep
+// are refused (out_of_range) before the TOML parser sees them.
+//
 // Errors name the file, the line and the key ("cal.toml:7: mounting.
 // q_humerus_imu: not a unit quaternion (norm 1.2)"): parse (syntax, missing
 // or unknown key, wrong type, format other than 1), non_finite, not_unit,

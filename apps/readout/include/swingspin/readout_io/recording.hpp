@@ -31,6 +31,14 @@
 // short: it is skipped with a warning, never an error (even when it happens
 // to parse). Any other bad row is an error naming file:line and the column.
 //
+// Header values (created_utc, source, calibration) are one line each: the
+// writer replaces a control character in them (a line break in a path)
+// with U+FFFD and drops the blanks at their ends, which the reader would
+// drop, so whatever it is given, the file it writes reads back.
+//
+// Size: the reader refuses a file over kMaxRecordingFileBytes (256 MiB,
+// about 85 minutes at 200 Hz) unread.
+//
 // Threading: a writer is used from one thread; nothing here is real-time
 // safe (file I/O): record from the display loop, not from a control tick.
 #pragma once
@@ -54,6 +62,8 @@
 namespace swingspin::readout_io {
 
 inline constexpr int kRecordingFormat = 1;
+/// read_recording refuses larger files (out_of_range).
+inline constexpr std::size_t kMaxRecordingFileBytes = std::size_t{256} << 20U;
 inline constexpr std::size_t kRecordingColumnCount = 23;
 extern const std::array<std::string_view, kRecordingColumnCount> kRecordingColumns;
 
@@ -90,7 +100,8 @@ class RecordingWriter {
   static Result<RecordingWriter> create(const std::string& path, const RecordingHeader& header);
 
   /// One row, flushed. io on a failed write; out_of_range for a row with a
-  /// non-finite value (nothing is written then).
+  /// non-finite value, or angles that are not finite in degrees (nothing is
+  /// written then).
   Status write(const RecordingRow& row);
   /// Flushes and closes (also done by the destructor, ignoring errors).
   Status close();
@@ -122,7 +133,8 @@ struct Recording {
 /// wrong number of fields or a bad number (naming line and column),
 /// not_unit for a quaternion off by more than 1e-6.
 Result<Recording> parse_recording(std::string_view text, const std::string& source_name);
-/// Reads a file (not_found when it cannot be opened).
+/// Reads a file (not_found when it cannot be opened, out_of_range when it
+/// is larger than kMaxRecordingFileBytes).
 Result<Recording> read_recording(const std::string& path);
 
 }  // namespace swingspin::readout_io
