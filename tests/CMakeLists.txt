@@ -42,7 +42,8 @@ add_subdirectory(rigfile)
 add_subdirectory(sequence)
 add_subdirectory(sim)
 # Areas of the drivers issue and later, each in its own folder.
-foreach(area transport servo_drivers sensor_drivers sim_wire firmware readout readout_app web integration)
+foreach(area transport servo_drivers sensor_drivers sim_wire firmware readout readout_app web integration
+    file_formats fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
