@@ -13,4 +13,10 @@ function(swingspin_target_defaults target)
       -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
+  if(SWINGSPIN_FUZZ)
+    # Coverage instrumentation for libFuzzer in every target (the fuzz
+    # targets link -fsanitize=fuzzer themselves; the sanitizer runtime
+    # supplies the hooks to the other programs).
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
 endfunction()
