@@ -478,9 +478,28 @@ Status check_start(const RigDescription& rig, const JointAngles& current_rad,
   if (!within_limits(rig, current_rad)) {
     return Error{ErrorCode::out_of_range, "the current joint angles are outside the limits"};
   }
-  if (!(options.period_s > 0.0) || !(options.limit_fraction > 0.0) ||
-      !(options.limit_fraction <= 1.0) || !(options.path_step_rad > 0.0)) {
-    return Error{ErrorCode::out_of_range, "bad planner options"};
+  // Each bounds the planner's work: the samples (duration / period) and the
+  // waypoints (angle / path step) it makes.
+  const auto outside = [](double v, double lo, double hi) { return !(v >= lo && v <= hi); };
+  if (outside(options.period_s, kMinPeriod_s, kMaxPeriod_s)) {
+    return Error{ErrorCode::out_of_range,
+                 "planner option period_s must lie within " + std::to_string(kMinPeriod_s) + ".." +
+                     std::to_string(kMaxPeriod_s) + " s, got " + std::to_string(options.period_s)};
+  }
+  if (!(options.limit_fraction > 0.0) || !(options.limit_fraction <= 1.0)) {
+    return Error{ErrorCode::out_of_range, "planner option limit_fraction must lie in (0, 1], got " +
+                                              std::to_string(options.limit_fraction)};
+  }
+  if (outside(options.path_step_rad, kMinPathStep_rad, kMaxPathStep_rad)) {
+    return Error{ErrorCode::out_of_range, "planner option path_step_rad must lie within " +
+                                              std::to_string(kMinPathStep_rad) + ".." +
+                                              std::to_string(kMaxPathStep_rad) + " rad, got " +
+                                              std::to_string(options.path_step_rad)};
+  }
+  if (!(options.max_duration_s > 0.0) || !(options.max_duration_s <= kMaxDuration_s)) {
+    return Error{ErrorCode::out_of_range, "planner option max_duration_s must lie in (0, " +
+                                              std::to_string(kMaxDuration_s) + "] s, got " +
+                                              std::to_string(options.max_duration_s)};
   }
   return {};
 }
@@ -729,6 +748,12 @@ Result<Plan> time_plan(const RigDescription& rig, const Builder& b, const Rotati
                        std::to_string(options.max_duration_s) +
                        " s (the path runs close to a singular pose, where the joints must turn "
                        "far for little motion)"};
+    }
+    if (!(duration / dt <= static_cast<double>(kMaxPlanSamples))) {
+      return Error{ErrorCode::out_of_range, "the move would take " + std::to_string(duration) +
+                                                " s, " + std::to_string(duration / dt) +
+                                                " samples at the loop period, more than " +
+                                                std::to_string(kMaxPlanSamples)};
     }
     const auto ticks = static_cast<std::size_t>(std::ceil(duration / dt));
     samples.clear();

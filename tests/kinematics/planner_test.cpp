@@ -657,6 +657,37 @@ TEST(PlanMotion, RefusesAnUnreachableTargetWithTheNearestReachable) {
   }
 }
 
+TEST(PlanMotion, RefusesOptionsWithoutABoundOnItsWork) {
+  // A period of 1e-7 s planned 5.8 million samples in a minute; a path step
+  // of 1e-9 rad ran for 98 s before refusing.
+  const RigDescription rig = test::gimbal_rig();
+  const Rotation target = test::orientation_of(rig, {0.5, -0.5, 0.3});
+  const auto refused = [&](const PlanOptions& o, const std::string& name) {
+    auto plan = plan_motion(rig, {0.0, 0.0, 0.0}, target, o);
+    ASSERT_FALSE(plan.has_value()) << name;
+    EXPECT_EQ(plan.error().code, ErrorCode::out_of_range) << plan.error().message;
+    EXPECT_NE(plan.error().message.find(name), std::string::npos) << plan.error().message;
+  };
+  PlanOptions o;
+  o.period_s = 1e-7;
+  refused(o, "period_s");
+  o = {};
+  o.path_step_rad = 1e-9;
+  refused(o, "path_step_rad");
+  o = {};
+  o.max_duration_s = std::numeric_limits<double>::infinity();
+  refused(o, "max_duration_s");
+  o = {};
+  o.limit_fraction = 1.5;
+  refused(o, "limit_fraction");
+  // 225 s at 10 kHz: within the duration allowed, but 2.25 million samples.
+  o = {};
+  o.period_s = 1e-4;
+  o.max_duration_s = 3600.0;
+  o.limit_fraction = 0.001;
+  refused(o, "samples");
+}
+
 TEST(PlanMotion, RefusesANonPositivePeriod) {
   const RigDescription rig = test::gimbal_rig();
   const Rotation target = test::orientation_of(rig, {0.1, -0.5, 0.2});

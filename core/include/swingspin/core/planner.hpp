@@ -47,10 +47,20 @@ Result<PlanMode> parse_plan_mode(std::string_view name);
 enum class PlanPhase : std::uint8_t { reconfigure, swing, spin, direct, joint, hold };
 std::string_view to_string(PlanPhase phase) noexcept;
 
+/// The ranges of PlanOptions (plan_motion refuses others, out_of_range):
+/// they bound the planner's work and memory.
+inline constexpr double kMinPeriod_s = 1e-4;  ///< 10 kHz
+inline constexpr double kMaxPeriod_s = 1.0;
+inline constexpr double kMinPathStep_rad = 1e-4;
+inline constexpr double kMaxPathStep_rad = 0.1;
+inline constexpr double kMaxDuration_s = 3600.0;
+/// A plan of more samples than this is refused (out_of_range).
+inline constexpr std::size_t kMaxPlanSamples = 2'000'000;
+
 struct PlanOptions {
   PlanMode mode = PlanMode::swing_then_spin;
   double period_s = 0.01;         ///< loop period: one sample per tick
-  double limit_fraction = 0.9;    ///< plan at this fraction of the limits
+  double limit_fraction = 0.9;    ///< plan at this fraction of the limits, (0, 1]
   double max_duration_s = 120.0;  ///< refuse longer plans
   double path_step_rad = 0.004;   ///< orientation spacing of the waypoints
 };
