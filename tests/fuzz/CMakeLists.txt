@@ -17,6 +17,10 @@
 set(SWINGSPIN_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs under ctest -L fuzz")
 
 set(fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
+# tools/fuzz reads the targets from here: NAME|PROGRAM|INPUT DIRS.
+if(SWINGSPIN_FUZZ)
+  file(WRITE ${CMAKE_BINARY_DIR}/fuzz/targets.txt "")
+endif()
 
 # swingspin_fuzz_target(NAME SOURCE LIBS... [SEEDS dir...])
 function(swingspin_fuzz_target name source)
@@ -49,6 +53,9 @@ function(swingspin_fuzz_target name source)
               -print_final_stats=1 -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz/artifacts/${name}-
               ${work} ${inputs})
     set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz)
+    list(JOIN inputs " " input_list)
+    file(APPEND ${CMAKE_BINARY_DIR}/fuzz/targets.txt
+      "${name}|${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${target}|${input_list}\n")
   else()
     add_test(NAME fuzz_replay.${name} COMMAND ${target} ${inputs})
     set_tests_properties(fuzz_replay.${name} PROPERTIES LABELS fuzz-replay)
