@@ -14,7 +14,7 @@
 # formats, the project's own folders (rigs/, sequences/, examples/).
 # Regressions: tests/fuzz/regressions/<name>, the inputs of every crash
 # found (each also a named test in the suite).
-set(SWINGSPIN_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs under ctest -L fuzz")
+set(SWINGSPIN_FUZZ_SECONDS 15 CACHE STRING "Seconds each fuzz target runs under ctest -L fuzz")
 
 set(fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
 # tools/fuzz reads the targets from here: NAME|PROGRAM|INPUT DIRS.

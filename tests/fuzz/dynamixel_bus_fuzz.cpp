@@ -74,9 +74,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const swingspin::RigDescription rig = swingspin::servo_test::dynamixel_rig();
   swingspin::servo_test::FakeDynamixelBus fake;
   for (std::uint8_t id = 1; id <= 3; ++id) {
-    fake.add(id, in.integer<std::int32_t>(0, 4095));
+    // Mostly inside the rig's servo range (512..3584), where it can start.
+    fake.add(id, in.integer<std::uint8_t>(0, 7) == 0 ? in.integer<std::int32_t>(0, 4095)
+                                                     : in.integer<std::int32_t>(600, 3500));
     auto& table = fake.servos[id].table;
-    if (in.boolean()) {                             // a servo not as it left the factory
+    if (in.integer<std::uint8_t>(0, 3) == 0) {      // a servo not as it left the factory
       table[11] = in.integer<std::uint8_t>(0, 16);  // operating mode
       table[64] = in.integer<std::uint8_t>(0, 1);   // torque on
       table[68] = in.integer<std::uint8_t>(0, 2);   // status return level
@@ -102,9 +104,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         case 1: {
           ServoBus::Units hold{};
           for (std::size_t j = 0; j < 3; ++j) {
-            hold[j] = static_cast<double>(
-                          fake.get32(fake.servos[static_cast<std::uint8_t>(j + 1)], 132)) +
-                      in.mostly(-150.0, 150.0);
+            // Where the servo stands, give or take: mostly within the
+            // driver's allowed jump (100 counts), sometimes not at all.
+            const auto& servo = fake.servos[static_cast<std::uint8_t>(j + 1)];
+            hold[j] =
+                static_cast<double>(swingspin::servo_test::FakeDynamixelBus::get32(servo, 132)) +
+                in.mostly(-120.0, 120.0);
           }
           static_cast<void>((*bus)->activate(hold));
           break;

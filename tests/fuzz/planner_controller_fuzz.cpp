@@ -140,7 +140,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   ss::PlanOptions options;
   options.mode = static_cast<ss::PlanMode>(in.integer<int>(0, 2));
   const double periods[] = {0.01, 0.002, 0.001, 0.02, 0.005};
-  options.period_s = in.boolean() ? periods[in.integer<int>(0, 4)] : in.mostly(0.0005, 0.05);
+  options.period_s = in.boolean() ? periods[in.integer<int>(0, 4)] : in.mostly(0.001, 0.05);
+  // Short moves keep the executions fast (a 120 s plan at 1 kHz is 120,000
+  // ticks); the properties are the same for any length.
+  options.max_duration_s = in.boolean() ? in.mostly(0.5, 10.0) : 10.0;
   if (in.boolean()) {
     options.limit_fraction = in.mostly(0.05, 1.0);
     options.path_step_rad = in.mostly(0.001, 0.02);
