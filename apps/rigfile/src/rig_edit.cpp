@@ -105,15 +105,20 @@ Result<std::string> edit_servo_calibration(std::string_view text, const std::str
        {std::pair<std::string_view, std::string>{"zero", number_text(c.zero_units)},
         {"direction", std::to_string(c.direction)}}) {
     const toml::node* node = servo->get(key);
+    std::string where = source_name;
+    where += ": ";
+    where += servo_path;
     if (node == nullptr) {
-      return Error{ErrorCode::parse, source_name + ": " + servo_path + ": no " + std::string(key) +
-                                         " key to replace (the file must spell both out)"};
+      where += ": no ";
+      where += key;
+      return Error{ErrorCode::parse, where + " key to replace (the file must spell both out)"};
     }
     const std::size_t begin = byte_offset(text, node->source().begin);
     const std::size_t end = byte_offset(text, node->source().end);
     if (begin == std::string_view::npos || end == std::string_view::npos || end <= begin) {
-      return Error{ErrorCode::parse, source_name + ": " + servo_path + "." + std::string(key) +
-                                         ": cannot locate its value in the text"};
+      where += '.';
+      where += key;
+      return Error{ErrorCode::parse, where + ": cannot locate its value in the text"};
     }
     edits.push_back(Replacement{begin, end, value});
   }

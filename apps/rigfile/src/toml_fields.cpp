@@ -113,7 +113,7 @@ std::string key_preview(std::string_view segment) {
 std::size_t skip_string(std::string_view text, std::size_t i, std::uint32_t& line) {
   const char quote = text[i];
   const bool basic = quote == '"';
-  const bool multi = text.substr(i, 3) == std::string_view(basic ? "\"\"\"" : "'''");
+  const bool multi = text.substr(i, 3) == std::string_view(basic ? R"(""")" : "'''");
   std::size_t j = i + (multi ? 3 : 1);
   while (j < text.size()) {
     const char c = text[j];
