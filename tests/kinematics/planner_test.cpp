@@ -320,11 +320,11 @@ Tally run_random_plans(const RigDescription& rig, PlanMode mode, int cases, doub
     auto plan = plan_motion(rig, start, target, options);
     if (!plan) {
       // A reachable target may still be refused when its path leaves the
-      // limits, forces a jump between IK branches, or cannot be timed.
+      // limits or forces a jump between IK branches; never because the
+      // planner's own timing fails its check ("cannot be executed").
       ++tally.refused;
       const std::string& msg = plan.error().message;
-      const bool names_reason = msg.find(" phase") != std::string::npos ||
-                                msg.find("cannot be executed") != std::string::npos;
+      const bool names_reason = msg.find(" phase") != std::string::npos;
       bool confirmed = names_reason;
       if (msg.find("leaves the rig's limits at ") != std::string::npos) {
         confirmed = refusal_confirmed(rig, ReferencePath(fk(rig, start), target), msg);
@@ -655,6 +655,37 @@ TEST(PlanMotion, RefusesAnUnreachableTargetWithTheNearestReachable) {
     EXPECT_NE(plan.error().message.find("nearest reachable"), std::string::npos)
         << plan.error().message;
   }
+}
+
+TEST(PlanMotion, RefusesOptionsWithoutABoundOnItsWork) {
+  // A period of 1e-7 s planned 5.8 million samples in a minute; a path step
+  // of 1e-9 rad ran for 98 s before refusing.
+  const RigDescription rig = test::gimbal_rig();
+  const Rotation target = test::orientation_of(rig, {0.5, -0.5, 0.3});
+  const auto refused = [&](const PlanOptions& o, const std::string& name) {
+    auto plan = plan_motion(rig, {0.0, 0.0, 0.0}, target, o);
+    ASSERT_FALSE(plan.has_value()) << name;
+    EXPECT_EQ(plan.error().code, ErrorCode::out_of_range) << plan.error().message;
+    EXPECT_NE(plan.error().message.find(name), std::string::npos) << plan.error().message;
+  };
+  PlanOptions o;
+  o.period_s = 1e-7;
+  refused(o, "period_s");
+  o = {};
+  o.path_step_rad = 1e-9;
+  refused(o, "path_step_rad");
+  o = {};
+  o.max_duration_s = std::numeric_limits<double>::infinity();
+  refused(o, "max_duration_s");
+  o = {};
+  o.limit_fraction = 1.5;
+  refused(o, "limit_fraction");
+  // 225 s at 10 kHz: within the duration allowed, but 2.25 million samples.
+  o = {};
+  o.period_s = 1e-4;
+  o.max_duration_s = 3600.0;
+  o.limit_fraction = 0.001;
+  refused(o, "samples");
 }
 
 TEST(PlanMotion, RefusesANonPositivePeriod) {

@@ -17,10 +17,13 @@
 //     Dubowsky, J. S. Gibson, Int. J. Robotics Research 4(3), 1985; K. G.
 //     Shin, N. D. McKay, IEEE Trans. Autom. Control 30(6), 1985), planned at
 //     a margin below the limits;
-//  4. sampling at the loop period with exact IK of the orientation path,
+//  4. sampling at the loop period with exact IK of the orientation path
+//     (at the point whose joint angles project onto the timed polyline),
 //     and a final check of every sample's joint angle, speed and
-//     acceleration (finite differences) against the full limits. A plan
-//     that fails the check is retimed with a wider margin, then refused.
+//     acceleration (finite differences) against the full limits. Where
+//     samples fail the check (the exact path turning between two
+//     waypoints), the speed there is lowered and the plan retimed; a plan
+//     still failing after a bounded number of retimings is refused.
 //
 // Planning allocates and is not real-time safe; Plan::at_tick is.
 #pragma once
@@ -44,10 +47,20 @@ Result<PlanMode> parse_plan_mode(std::string_view name);
 enum class PlanPhase : std::uint8_t { reconfigure, swing, spin, direct, joint, hold };
 std::string_view to_string(PlanPhase phase) noexcept;
 
+/// The ranges of PlanOptions (plan_motion refuses others, out_of_range):
+/// they bound the planner's work and memory.
+inline constexpr double kMinPeriod_s = 1e-4;  ///< 10 kHz
+inline constexpr double kMaxPeriod_s = 1.0;
+inline constexpr double kMinPathStep_rad = 1e-4;
+inline constexpr double kMaxPathStep_rad = 0.1;
+inline constexpr double kMaxDuration_s = 3600.0;
+/// A plan of more samples than this is refused (out_of_range).
+inline constexpr std::size_t kMaxPlanSamples = 2'000'000;
+
 struct PlanOptions {
   PlanMode mode = PlanMode::swing_then_spin;
   double period_s = 0.01;         ///< loop period: one sample per tick
-  double limit_fraction = 0.9;    ///< plan at this fraction of the limits
+  double limit_fraction = 0.9;    ///< plan at this fraction of the limits, (0, 1]
   double max_duration_s = 120.0;  ///< refuse longer plans
   double path_step_rad = 0.004;   ///< orientation spacing of the waypoints
 };
