@@ -86,7 +86,19 @@ Status Controller::start(const JointAngles& measured_rad) {
                      std::string(to_string(why)) + ")"};
   }
   if (!bus_.activate(*units)) {
-    return Error{ErrorCode::out_of_range, "cannot start: the servo bus did not activate"};
+    // Why, in the bus's words (setup-time: status() may allocate).
+    const DeviceStatus st = bus_.status();
+    std::string why_not =
+        "cannot start: the servo bus did not activate (" + std::string(to_string(st.state));
+    if (st.fault != DeviceFault::none) {
+      why_not += ", " + std::string(to_string(st.fault));
+    }
+    why_not += ")";
+    if (!st.last_error.empty()) {
+      why_not += ": " + st.last_error;
+    }
+    return Error{st.state == DeviceState::reconnecting ? ErrorCode::io : ErrorCode::device,
+                 why_not};
   }
   command_ = measured_rad;
   plan_ = nullptr;

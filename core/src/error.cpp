@@ -34,6 +34,14 @@ std::string_view to_string(ErrorCode code) noexcept {
       return "timeout";
     case ErrorCode::device:
       return "device";
+    case ErrorCode::invalid_state:
+      return "invalid_state";
+    case ErrorCode::usage:
+      return "usage";
+    case ErrorCode::device_config:
+      return "device_config";
+    case ErrorCode::unsupported:
+      return "unsupported";
   }
   return "unknown";
 }

@@ -36,4 +36,82 @@ std::string_view to_string(DeviceFault fault) noexcept {
   return "unknown";
 }
 
+// --- ServoBus: the lifecycle face's defaults ------------------------------------
+
+Status ServoBus::reconnect() {
+  const DeviceState s = state();
+  if (s == DeviceState::inactive || s == DeviceState::active) {
+    return {};
+  }
+  return Error{ErrorCode::unsupported, status().name + ": it has no link to reopen (state " +
+                                           std::string(to_string(s)) + ")"};
+}
+
+Status ServoBus::clear_fault() {
+  if (state() != DeviceState::fault) {
+    return {};
+  }
+  return Error{ErrorCode::unsupported, status().name + ": its fault (" +
+                                           std::string(to_string(fault())) + ") cannot be cleared"};
+}
+
+DeviceStatus ServoBus::status() const {
+  DeviceStatus st;
+  st.name = "servo bus";
+  st.state = state();
+  st.fault = fault();
+  return st;
+}
+
+Status ServoBus::recover() {
+  switch (state()) {
+    case DeviceState::inactive:
+    case DeviceState::active:
+      return {};
+    case DeviceState::fault:
+      return clear_fault();
+    case DeviceState::unconfigured:
+    case DeviceState::reconnecting:
+      break;
+  }
+  return reconnect();
+}
+
+// --- OrientationSensor: the lifecycle face's defaults ----------------------------
+
+DeviceState OrientationSensor::state() const noexcept {
+  return fault() == DeviceFault::none ? DeviceState::inactive : DeviceState::fault;
+}
+
+Status OrientationSensor::reconnect() {
+  return clear_fault();
+}
+
+Status OrientationSensor::clear_fault() {
+  if (state() != DeviceState::fault) {
+    return {};
+  }
+  return Error{ErrorCode::unsupported, status().name + ": its fault (" +
+                                           std::string(to_string(fault())) + ") cannot be cleared"};
+}
+
+DeviceStatus OrientationSensor::status() const {
+  DeviceStatus st;
+  st.name = "orientation sensor";
+  st.state = state();
+  st.fault = fault();
+  return st;
+}
+
+Status OrientationSensor::recover() {
+  const DeviceState s = state();
+  if (s == DeviceState::reconnecting || fault() == DeviceFault::link_lost) {
+    return reconnect();
+  }
+  if (s == DeviceState::fault) {
+    return clear_fault();
+  }
+  return {};
+}
+
 }  // namespace swingspin

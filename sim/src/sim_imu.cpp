@@ -1,5 +1,6 @@
 #include "swingspin/sim/sim_imu.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -149,6 +150,18 @@ bool SimImu::inject_fault(DeviceFault fault) noexcept {
   }
   fault_ = fault;
   return true;
+}
+
+DeviceStatus SimImu::status() const {
+  DeviceStatus st;
+  st.name = "simulated orientation sensor";
+  st.state = state();
+  st.fault = fault_;
+  st.counters.samples = static_cast<std::uint64_t>(std::max<std::int64_t>(last_index_, 0));
+  if (fault_ != DeviceFault::none) {
+    st.last_error = "fault injected: " + std::string(to_string(fault_));
+  }
+  return st;
 }
 
 }  // namespace swingspin::sim

@@ -347,12 +347,32 @@ bool SimServoBus::inject_fault(DeviceFault fault) noexcept {
   return true;
 }
 
-void SimServoBus::clear_fault() noexcept {
-  if (state_ != DeviceState::fault) {
-    return;
+Status SimServoBus::clear_fault() noexcept {
+  if (state_ == DeviceState::fault) {
+    state_ = DeviceState::inactive;
+    fault_ = DeviceFault::none;
   }
-  state_ = DeviceState::inactive;
-  fault_ = DeviceFault::none;
+  return {};
+}
+
+Status SimServoBus::reconnect() {
+  if (state_ == DeviceState::active) {
+    return Error{ErrorCode::invalid_state,
+                 "simulated servo bus: reconnect while Active; deactivate first"};
+  }
+  return clear_fault();
+}
+
+DeviceStatus SimServoBus::status() const {
+  DeviceStatus st;
+  st.name = "simulated servo bus";
+  st.state = state_;
+  st.fault = fault_;
+  st.counters.transactions = accepted_writes_ + rejected_writes_;
+  if (fault_ != DeviceFault::none) {
+    st.last_error = "fault injected: " + std::string(to_string(fault_));
+  }
+  return st;
 }
 
 }  // namespace swingspin::sim

@@ -6,6 +6,7 @@ swingspin_gtest(control_tests
   tick_allocation_test.cpp
   command_check_test.cpp
   estop_test.cpp
+  lifecycle_test.cpp
   rt_loop_test.cpp
   chain_test.cpp)
 target_link_libraries(control_tests PRIVATE

@@ -80,6 +80,9 @@ class RecordingBus final : public ServoBus {
   }
   [[nodiscard]] DeviceState state() const noexcept override { return inner_.state(); }
   [[nodiscard]] DeviceFault fault() const noexcept override { return inner_.fault(); }
+  Status reconnect() override { return inner_.reconnect(); }
+  Status clear_fault() override { return inner_.clear_fault(); }
+  [[nodiscard]] DeviceStatus status() const override { return inner_.status(); }
 
   [[nodiscard]] std::uint64_t attempts() const noexcept { return attempts_; }
   [[nodiscard]] std::uint64_t activations() const noexcept { return activations_; }

@@ -308,7 +308,7 @@ TEST(SimServoBus, InjectedFaultFailsWritesAndLatchesUntilCleared) {
   const Units held = b->bus->actual_units();
   b->clock.sleep_until(1.0);
   EXPECT_EQ(b->bus->actual_units(), held) << "the servos go limp";
-  b->bus->clear_fault();
+  ASSERT_TRUE(b->bus->clear_fault().ok());
   EXPECT_EQ(b->bus->state(), DeviceState::inactive) << "never straight back to Active";
   EXPECT_EQ(b->bus->fault(), DeviceFault::none);
   EXPECT_TRUE(b->bus->activate(held));

@@ -250,7 +250,7 @@ TEST(SimImu, FaultedSensorHasNoSampleUntilCleared) {
   ASSERT_TRUE(sim->imu().inject_fault(DeviceFault::timeout));
   EXPECT_EQ(sim->imu().fault(), DeviceFault::timeout);
   EXPECT_FALSE(sim->imu().read().has_value());
-  sim->imu().clear_fault();
+  ASSERT_TRUE(sim->imu().clear_fault().ok());
   EXPECT_EQ(sim->imu().fault(), DeviceFault::none);
   EXPECT_TRUE(sim->imu().read().has_value());
 }

@@ -58,7 +58,9 @@ class Controller {
   Controller(const RigDescription& rig, ServoBus& bus, DigitalInput* estop = nullptr) noexcept;
 
   /// Activates the bus holding `measured_rad` (where the rig is now).
-  /// out_of_range if outside the limits; device errors as the bus reports.
+  /// out_of_range if outside the limits. When the bus does not activate:
+  /// io when its link is lost, else device, the message carrying the bus's
+  /// state, fault and last error (ServoBus::status()).
   Status start(const JointAngles& measured_rad);
 
   /// Runs `plan` from the next tick; the plan must start at the current

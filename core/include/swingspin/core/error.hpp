@@ -13,6 +13,9 @@
 namespace swingspin {
 
 /// Stable error numbers. Never renumber; append new codes at the end.
+/// out_of_range is for a value outside its allowed range only; a refusal
+/// because of state, a caller's mistake, a device's own settings or a
+/// missing capability has its own code (16..19).
 enum class ErrorCode : std::uint8_t {
   parse = 1,           ///< not JSON, wrong shape, or an unparsable value
   non_finite = 2,      ///< NaN or infinity in input or in a computed result
@@ -29,6 +32,25 @@ enum class ErrorCode : std::uint8_t {
   io = 13,             ///< an operating-system call on a device failed (open, read, write)
   timeout = 14,        ///< a device did not answer in time
   device = 15,         ///< a device answered with an error, or with bytes that make no sense
+  /// The operation is not allowed in the current state of the device or
+  /// session: reconnect() or reboot() while Active, clear_fault() on a lost
+  /// link, activation while the e-stop is pressed. Another call first
+  /// (deactivate, reconnect, release the e-stop) makes it possible.
+  invalid_state = 16,
+  /// The caller broke the API's contract, not the user's input: no stream
+  /// and no opener, a rig whose joints are on another bus kind than the
+  /// driver drives. A program error reported as an Error because it
+  /// crosses a library boundary.
+  usage = 17,
+  /// The device works but is set up otherwise than the rig needs (a
+  /// Dynamixel not in position control, position limits narrower than the
+  /// rig's range, firmware of another protocol version, too few channels):
+  /// change the device's settings (or the rig file), not the line.
+  device_config = 18,
+  /// A valid request this implementation or device cannot carry out (a
+  /// baud rate the backend has no constant for, a report layout beyond what
+  /// the parser decodes).
+  unsupported = 19,
 };
 
 /// The contract's name of a code (e.g. "coplanar_frame").

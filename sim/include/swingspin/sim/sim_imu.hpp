@@ -94,10 +94,27 @@ class SimImu final : public OrientationSensor {
   [[nodiscard]] std::optional<OrientationSample> read() noexcept override;
   [[nodiscard]] DeviceFault fault() const noexcept override { return fault_; }
 
-  /// Latches a fault: read() gives nullopt until clear_fault(). False (no
-  /// effect) for DeviceFault::none.
+  /// Latches a fault: read() gives nullopt until clear_fault() (or
+  /// reconnect(), the same for a simulated sensor). False (no effect) for
+  /// DeviceFault::none.
   bool inject_fault(DeviceFault fault) noexcept;
-  void clear_fault() noexcept { fault_ = DeviceFault::none; }
+
+  // --- the seam's lifecycle face ------------------------------------------
+  /// Inactive while no fault is injected, else Fault.
+  [[nodiscard]] DeviceState state() const noexcept override {
+    return fault_ == DeviceFault::none ? DeviceState::inactive : DeviceState::fault;
+  }
+  /// Clears an injected fault (link_lost too: the simulated link is always
+  /// there); always ok.
+  Status clear_fault() noexcept override {
+    fault_ = DeviceFault::none;
+    return {};
+  }
+  /// As clear_fault().
+  Status reconnect() noexcept override { return clear_fault(); }
+  /// "simulated orientation sensor", its state and fault, and the samples
+  /// made so far.
+  [[nodiscard]] DeviceStatus status() const override;
 
   [[nodiscard]] double period_s() const noexcept { return period_s_; }
   [[nodiscard]] const SimImuConfig& config() const noexcept { return config_; }

@@ -138,8 +138,18 @@ class SimServoBus final : public ServoBus {
   /// Latches a fault: state() is fault, fault() says which, writes fail,
   /// the servos go limp. False (no effect) for DeviceFault::none.
   bool inject_fault(DeviceFault fault) noexcept;
-  /// Fault -> Inactive (activate again to move). No effect in other states.
-  void clear_fault() noexcept;
+
+  // --- the seam's lifecycle face ------------------------------------------
+  /// Fault -> Inactive (activate again to move); ok, no effect, in other
+  /// states. A simulated bus has nothing to probe: it always succeeds.
+  Status clear_fault() noexcept override;
+  /// The simulated link is always there: Fault (whatever was injected,
+  /// link_lost included) -> Inactive; ok, no effect, while Inactive;
+  /// invalid_state while Active (as a driver: deactivate first).
+  Status reconnect() override;
+  /// "simulated servo bus", its state and fault; counters.transactions
+  /// counts the target writes taken or refused (it has no link to count).
+  [[nodiscard]] DeviceStatus status() const override;
   /// Brings the physics up to the clock's now (every accessor does this;
   /// call it to pay the integration cost at a chosen moment).
   void sync() const noexcept;
