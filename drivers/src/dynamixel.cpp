@@ -49,7 +49,7 @@ Status check_rig_for_dynamixel(const RigDescription& rig) {
     const ServoMapping& s = rig.joints[j].servo;
     const std::string who = "Dynamixel: " + joint_label(rig.joints[j].name, j);
     if (s.bus != BusKind::dynamixel) {
-      return Error{ErrorCode::out_of_range,
+      return Error{ErrorCode::usage,
                    who + ": servo.bus is " + std::string(to_string(s.bus)) + ", not dynamixel"};
     }
     if (s.channel < 0 || s.channel > dxl::kMaxId) {
@@ -58,9 +58,9 @@ Status check_rig_for_dynamixel(const RigDescription& rig) {
     }
     for (std::size_t k = 0; k < j; ++k) {
       if (rig.joints[k].servo.channel == s.channel) {
-        return Error{ErrorCode::out_of_range, who + ": id " + std::to_string(s.channel) +
-                                                  " is also " + joint_label(rig.joints[k].name, k) +
-                                                  "'s"};
+        return Error{ErrorCode::duplicate_name, who + ": id " + std::to_string(s.channel) +
+                                                    " is also " +
+                                                    joint_label(rig.joints[k].name, k) + "'s"};
       }
     }
     if (!std::isfinite(s.min_units) || !std::isfinite(s.max_units) || s.min_units < -kInt32Max ||
@@ -97,21 +97,12 @@ Result<std::unique_ptr<DynamixelBus>> DynamixelBus::open(const RigDescription& r
   if (auto s = check_rig_for_dynamixel(rig); !s) {
     return s.error();
   }
-  if (!stream) {
-    if (!opener) {
-      return Error{ErrorCode::io, "Dynamixel: neither a stream nor an opener was given"};
-    }
-    auto opened = opener();
-    if (!opened) {
-      return opened.error();
-    }
-    stream = std::move(opened.value());
-    if (!stream) {
-      return Error{ErrorCode::io, "Dynamixel: the opener returned no stream"};
-    }
+  auto opened = ServoLink::open_stream(std::move(stream), opener, "Dynamixel");
+  if (!opened) {
+    return opened.error();
   }
   std::unique_ptr<DynamixelBus> bus(
-      new DynamixelBus(rig, std::move(stream), std::move(opener), options));
+      new DynamixelBus(rig, std::move(opened).value(), std::move(opener), options));
   if (auto s = bus->probe(); !s) {
     return s.error();
   }
@@ -121,6 +112,7 @@ Result<std::unique_ptr<DynamixelBus>> DynamixelBus::open(const RigDescription& r
 DynamixelBus::DynamixelBus(const RigDescription& rig, std::unique_ptr<ByteStream> stream,
                            StreamOpener opener, const DynamixelOptions& options)
     : link_(std::move(stream), std::move(opener), options.link), options_(options) {
+  link_.set_health_check_every(options.health_check_every);
   for (std::size_t j = 0; j < 3; ++j) {
     const ServoMapping& s = rig.joints[j].servo;
     ids_[j] = static_cast<std::uint8_t>(s.channel);
@@ -140,6 +132,8 @@ void DynamixelBus::encode_fixed_packets() noexcept {
       dxl::encode_sync_read(xs::kHardwareErrorStatus, 1, ids_, sync_read_hardware_).value_or(0);
   sync_read_torque_size_ =
       dxl::encode_sync_read(xs::kTorqueEnable, 1, ids_, sync_read_torque_).value_or(0);
+  sync_read_goal_size_ =
+      dxl::encode_sync_read(xs::kGoalPosition, 4, ids_, sync_read_goal_).value_or(0);
   constexpr std::array<std::uint8_t, 3> kOn = {1, 1, 1};
   constexpr std::array<std::uint8_t, 3> kOff = {0, 0, 0};
   torque_on_size_ = dxl::encode_sync_write(xs::kTorqueEnable, 1, ids_, kOn, torque_on_).value_or(0);
@@ -168,6 +162,7 @@ Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
                                bool* wrote) noexcept {
   const double budget_s = deadline_budget_s(request.size(), joints, data_len);
   const std::uint64_t discarded_before = parser_.discarded_bytes();
+  const std::uint64_t crc_before = parser_.crc_rejected_packets();
   const Attempt result = link_.transact([&]() noexcept {
     if (const Attempt w = link_.write(request, budget_s); w != Attempt::ok) {
       return w;
@@ -175,6 +170,9 @@ Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
     if (wrote != nullptr) {
       *wrote = true;
     }
+    // What an earlier attempt left half-parsed (a reply cut short, a
+    // corrupted length) is garbage: dropped and counted.
+    link_.counters().discarded_bytes += parser_.buffered();
     parser_.reset();
     const std::uint64_t rejected_before = parser_.rejected_packets();
     const double deadline_s = ServoLink::now_s() + budget_s;
@@ -198,6 +196,7 @@ Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
           return Attempt::bad_reply;  // a status nobody was asked for
         }
         if (p->error_number() == dxl::status_error::kCrc) {
+          ++link_.counters().crc_errors;
           return Attempt::bad_reply;  // the servo got a corrupted instruction: send it again
         }
         if (p->error_number() == 0 && p->params.size() != data_len) {
@@ -246,6 +245,7 @@ Attempt DynamixelBus::exchange(std::span<const std::uint8_t> request,
     return Attempt::ok;
   });
   link_.counters().discarded_bytes += parser_.discarded_bytes() - discarded_before;
+  link_.counters().crc_errors += parser_.crc_rejected_packets() - crc_before;
   return result;
 }
 
@@ -271,14 +271,16 @@ Status DynamixelBus::probe_servo(std::size_t j) {
   DynamixelServoInfo& info = servos_[j];
   const std::string who = "Dynamixel id " + std::to_string(ids_[j]) + " (" +
                           joint_label(joint_names_[j], j) + ") on " + link_.name();
-  const std::string attempts = std::to_string(options_.link.retries + 1) + " attempts";
+  const std::string attempts =
+      std::to_string((options_.link.retries + 1) * options_.link.failure_threshold) + " attempts";
+  const ServoLinkCounters before = link_.counters();
   auto failed = [&](Attempt a, const std::string& what) {
     std::string detail = describe(a);
     if (a == Attempt::rejected) {
       detail += ": " + std::string(dxl::status_error_name(replies_[0].error & 0x7FU));
     }
-    return probe_error(error_code_of(a),
-                       who + ": " + what + " failed (" + detail + ", " + attempts + ")");
+    return probe_error(error_code_of(a), who + ": " + what + " failed (" + detail + ", " +
+                                             attempts + ")" + link_.line_noise_note(before));
   };
 
   {
@@ -287,7 +289,7 @@ Status DynamixelBus::probe_servo(std::size_t j) {
     const std::array<std::size_t, 1> one = {j};
     if (const Attempt a = exchange(std::span(ping.data(), n), one, dxl::kPingStatusParams);
         a != Attempt::ok) {
-      if (a == Attempt::timeout) {
+      if (a == Attempt::timeout && !link_.saw_line_noise(before)) {
         return probe_error(ErrorCode::timeout, who + " did not answer Ping (" + attempts +
                                                    "): check its id, the baud "
                                                    "rate (" +
@@ -301,7 +303,10 @@ Status DynamixelBus::probe_servo(std::size_t j) {
   }
 
   if (const Attempt a = read_register(j, xs::kStatusReturnLevel, 1); a != Attempt::ok) {
-    if (a == Attempt::timeout) {
+    // A servo at Status Return Level 0 answers Ping and nothing else: every
+    // Read times out with not a byte on the line. Replies that came
+    // corrupted are line noise, and say so (failed() adds the counts).
+    if (a == Attempt::timeout && !link_.saw_line_noise(before)) {
       return probe_error(ErrorCode::timeout,
                          who +
                              " answers Ping but not Read: its Status Return Level (68) may "
@@ -329,13 +334,13 @@ Status DynamixelBus::probe_servo(std::size_t j) {
     const std::string mode = std::to_string(info.operating_mode) + " (" +
                              std::string(xs::operating_mode_name(info.operating_mode)) + ")";
     if (!options_.set_position_mode) {
-      return probe_error(ErrorCode::out_of_range,
+      return probe_error(ErrorCode::device_config,
                          who + " is in operating mode " + mode +
                              ", not 3 (position control): set Operating Mode (11) to 3 with "
                              "torque off, or open with set_position_mode");
     }
     if (info.torque_on_at_open) {
-      return probe_error(ErrorCode::out_of_range,
+      return probe_error(ErrorCode::invalid_state,
                          who + " is in operating mode " + mode +
                              " with torque on: the mode (EEPROM) can only change with torque off, "
                              "and turning it off here could drop the limb");
@@ -367,7 +372,7 @@ Status DynamixelBus::probe_servo(std::size_t j) {
   info.min_position_limit =
       static_cast<std::int32_t>(dxl::le32(std::span(replies_[0].data).subspan(4)));
   if (min_units_[j] < info.min_position_limit || max_units_[j] > info.max_position_limit) {
-    return probe_error(ErrorCode::out_of_range,
+    return probe_error(ErrorCode::device_config,
                        who + ": the rig's servo range " + std::to_string(min_units_[j]) + ".." +
                            std::to_string(max_units_[j]) +
                            " counts is not within the servo's position limits " +
@@ -392,12 +397,16 @@ Status DynamixelBus::probe() {
       return s;
     }
   }
+  const ServoLinkCounters before = link_.counters();
   const Attempt a =
       exchange(std::span(sync_read_present_.data(), sync_read_present_size_), kAllJoints, 4);
   if (a != Attempt::ok) {
-    return probe_error(error_code_of(a), "Dynamixel on " + link_.name() +
-                                             ": Sync Read of Present Position (132) failed (" +
-                                             describe(a) + ")");
+    return probe_error(
+        error_code_of(a),
+        "Dynamixel on " + link_.name() + ": Sync Read of Present Position (132) failed (" +
+            describe(a) + ", " +
+            std::to_string((options_.link.retries + 1) * options_.link.failure_threshold) +
+            " attempts)" + link_.line_noise_note(before));
   }
   for (std::size_t j = 0; j < 3; ++j) {
     servos_[j].present_position_at_open = static_cast<std::int32_t>(dxl::le32(replies_[j].data));
@@ -405,7 +414,7 @@ Status DynamixelBus::probe() {
   link_.set_state(DeviceState::inactive);
   link_.note_success();
   link_.set_error(std::string_view{});
-  writes_since_check_ = 0;
+  link_.restart_health_checks();
   for (std::size_t j = 0; j < 3; ++j) {
     if (servos_[j].hardware_errors != 0) {
       // The link works but the servo has shut down: Fault, so that reboot()
@@ -537,34 +546,78 @@ bool DynamixelBus::activate(const Units& hold_units) noexcept {
     put_le32(counts[j], std::span(data).subspan(4 * j, 4));
   }
   const std::size_t n = dxl::encode_sync_write(xs::kGoalPosition, 4, ids_, data, tx_).value_or(0);
-  if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {
-    return false;
-  }
-  if (write_packet(std::span(torque_on_.data(), torque_on_size_)) != Attempt::ok) {
-    return false;
-  }
-  const Attempt t =
-      exchange(std::span(sync_read_torque_.data(), sync_read_torque_size_), kAllJoints, 1);
-  if (!check_replies(t, kAllJoints, "Sync Read of Torque Enable")) {
+  // A Sync Write gets no status: one the line corrupted is dropped by the
+  // servos unseen. So each write is read back, and sent again until every
+  // servo shows it, with the budget an exchange has ((1 + retries) x
+  // failure_threshold writes): the goal before the torque (a servo that
+  // missed it would drive to its old goal), then the torque.
+  const int rounds = (options_.link.retries + 1) * options_.link.failure_threshold;
+  const auto release = [this] {
     if (link_.state() == DeviceState::inactive || link_.state() == DeviceState::active) {
       static_cast<void>(write_packet(std::span(torque_off_.data(), torque_off_size_)));
       link_.set_state(DeviceState::inactive);
     }
-    return false;
-  }
-  for (std::size_t j = 0; j < 3; ++j) {
-    if (replies_[j].data[0] != 1) {
-      static_cast<void>(write_packet(std::span(torque_off_.data(), torque_off_size_)));
-      link_.set_error("Dynamixel id %u (joint %zu '%s') on %s did not enable torque",
-                      static_cast<unsigned>(ids_[j]), j, joint_names_[j].c_str(),
-                      link_.name().c_str());
-      if (link_.state() == DeviceState::active) {
-        link_.set_state(DeviceState::inactive);
-      }
+  };
+  std::size_t missing = 3;
+  for (int round = 0; round < rounds; ++round) {
+    if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {
       return false;
     }
+    const Attempt g =
+        exchange(std::span(sync_read_goal_.data(), sync_read_goal_size_), kAllJoints, 4);
+    if (!check_replies(g, kAllJoints, "Sync Read of Goal Position")) {
+      release();
+      return false;
+    }
+    missing = 3;
+    for (std::size_t j = 0; j < 3; ++j) {
+      if (static_cast<std::int32_t>(dxl::le32(replies_[j].data)) != counts[j]) {
+        missing = j;
+        break;
+      }
+    }
+    if (missing == 3) {
+      break;
+    }
   }
-  writes_since_check_ = 0;
+  if (missing != 3) {
+    link_.set_error(
+        "Dynamixel id %u (joint %zu '%s') on %s did not take Goal Position %d (116) in %d "
+        "writes: torque stays off",
+        static_cast<unsigned>(ids_[missing]), missing, joint_names_[missing].c_str(),
+        link_.name().c_str(), counts[missing], rounds);
+    return false;
+  }
+  missing = 3;
+  for (int round = 0; round < rounds; ++round) {
+    if (write_packet(std::span(torque_on_.data(), torque_on_size_)) != Attempt::ok) {
+      return false;
+    }
+    const Attempt t =
+        exchange(std::span(sync_read_torque_.data(), sync_read_torque_size_), kAllJoints, 1);
+    if (!check_replies(t, kAllJoints, "Sync Read of Torque Enable")) {
+      release();
+      return false;
+    }
+    missing = 3;
+    for (std::size_t j = 0; j < 3; ++j) {
+      if (replies_[j].data[0] != 1) {
+        missing = j;
+        break;
+      }
+    }
+    if (missing == 3) {
+      break;
+    }
+  }
+  if (missing != 3) {
+    release();
+    link_.set_error("Dynamixel id %u (joint %zu '%s') on %s did not enable torque in %d writes",
+                    static_cast<unsigned>(ids_[missing]), missing, joint_names_[missing].c_str(),
+                    link_.name().c_str(), rounds);
+    return false;
+  }
+  link_.restart_health_checks();
   link_.set_state(DeviceState::active);
   return true;
 }
@@ -587,21 +640,13 @@ void DynamixelBus::deactivate() noexcept {
 }
 
 bool DynamixelBus::health_check(std::size_t target_bytes) noexcept {
-  std::span<const std::uint8_t> request(sync_read_hardware_.data(), sync_read_hardware_size_);
-  if (target_bytes > 0) {
-    std::copy_n(sync_read_hardware_.data(), sync_read_hardware_size_, tx_.data() + target_bytes);
-    request = std::span(tx_.data(), target_bytes + sync_read_hardware_size_);
-  }
+  std::copy_n(sync_read_hardware_.data(), sync_read_hardware_size_, tx_.data() + target_bytes);
+  const std::span<const std::uint8_t> request(tx_.data(), target_bytes + sync_read_hardware_size_);
   bool wrote = false;
   const Attempt a = exchange(request, kAllJoints, 1, &wrote);
-  if (target_bytes > 0) {
-    if (!wrote) {
-      return false;  // the targets never went out: the check stays due
-    }
-    ++link_.counters().target_writes;
-    writes_since_check_ = 0;
+  if (!link_.note_folded_health_check(wrote)) {
+    return false;
   }
-  ++link_.counters().health_checks;
   if (!check_replies(a, kAllJoints, "Sync Read of Hardware Error Status")) {
     return link_.state() == DeviceState::active;
   }
@@ -628,21 +673,17 @@ bool DynamixelBus::write_targets(const Units& units) noexcept {
     put_le32(counts[j], std::span(data).subspan(4 * j, 4));
   }
   const std::size_t n = dxl::encode_sync_write(xs::kGoalPosition, 4, ids_, data, tx_).value_or(0);
-  if (writes_since_check_ + 1 >= options_.health_check_every &&
-      n + sync_read_hardware_size_ <= tx_.size()) {
-    // The check is due: its Sync Read goes in the same write as the Sync
-    // Write (one transfer on a USB adapter, not two); the servos take the
-    // packets in order, and a retry repeats both (the goals are the same).
+  if (link_.health_check_due()) {
+    // Its Sync Read goes in the same write as the Sync Write (one transfer
+    // on a USB adapter, not two; tx_ has room for both, kTxBytes); the
+    // servos take the packets in order, and a retry repeats both (the
+    // goals are the same).
     return health_check(n);
   }
   if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {
     return false;
   }
-  ++link_.counters().target_writes;
-  if (++writes_since_check_ >= options_.health_check_every) {
-    writes_since_check_ = 0;
-    return health_check();
-  }
+  link_.note_target_write();
   return true;
 }
 
@@ -664,48 +705,33 @@ std::optional<ServoBus::Units> DynamixelBus::read_positions() noexcept {
 }
 
 Status DynamixelBus::reconnect() {
-  if (link_.state() == DeviceState::active) {
-    return Error{ErrorCode::out_of_range,
-                 "Dynamixel on " + link_.name() + ": reconnect while Active; deactivate first"};
-  }
-  if (auto s = link_.reopen(); !s) {
-    link_.set_error(s.error().message);
+  if (auto s = link_.reconnect("Dynamixel on", [this] { return probe(); }); !s) {
     return s;
   }
-  if (auto s = probe(); !s) {
-    return s;
-  }
-  ++link_.counters().reconnects;
   return after_probe_state();
 }
 
 Status DynamixelBus::clear_fault() {
-  switch (link_.state()) {
-    case DeviceState::inactive:
-    case DeviceState::active:
-      return {};
-    case DeviceState::reconnecting:
-    case DeviceState::unconfigured:
-      return Error{ErrorCode::io, "Dynamixel on " + link_.name() +
-                                      ": the link is lost; reconnect() instead of clear_fault()"};
-    case DeviceState::fault:
-      break;
-  }
-  if (auto s = probe(); !s) {
+  if (auto s = link_.clear_fault("Dynamixel on", [this] { return probe(); }); !s) {
     return s;
   }
   return after_probe_state();
+}
+
+DeviceStatus DynamixelBus::status() const {
+  return link_.status("Dynamixel bus on " + link_.name());
 }
 
 Status DynamixelBus::reboot() {
   const DeviceState s = link_.state();
   if (s == DeviceState::active) {
-    return Error{ErrorCode::out_of_range, "Dynamixel on " + link_.name() +
-                                              ": reboot while Active (the limb would drop); "
-                                              "deactivate first"};
+    return Error{ErrorCode::invalid_state, "Dynamixel on " + link_.name() +
+                                               ": reboot while Active (the limb would drop); "
+                                               "deactivate first"};
   }
   if (s == DeviceState::reconnecting || s == DeviceState::unconfigured || !link_.has_stream()) {
-    return Error{ErrorCode::io, "Dynamixel on " + link_.name() + ": the link is lost; reconnect()"};
+    return Error{ErrorCode::invalid_state,
+                 "Dynamixel on " + link_.name() + ": the link is lost; reconnect()"};
   }
   for (std::size_t j = 0; j < 3; ++j) {
     const std::size_t n = dxl::encode_reboot(ids_[j], tx_).value_or(0);

@@ -259,6 +259,9 @@ void StatusParser::drop(std::size_t n) noexcept {
 
 void StatusParser::reject(Rejection why) noexcept {
   ++rejected_;
+  if (why == Rejection::bad_crc) {
+    ++crc_rejected_;
+  }
   last_rejection_ = why;
   ++discarded_;
   drop(1);

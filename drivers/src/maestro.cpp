@@ -44,7 +44,7 @@ Status check_rig_for_maestro(const RigDescription& rig, const MaestroOptions& o)
     const ServoMapping& s = js.servo;
     const std::string who = "Maestro: " + joint_label(rig, j);
     if (s.bus != BusKind::maestro) {
-      return Error{ErrorCode::out_of_range,
+      return Error{ErrorCode::usage,
                    who + ": servo.bus is " + std::string(to_string(s.bus)) + ", not maestro"};
     }
     if (s.channel < 0 || s.channel >= maestro::kChannels) {
@@ -53,8 +53,9 @@ Status check_rig_for_maestro(const RigDescription& rig, const MaestroOptions& o)
     }
     for (std::size_t k = 0; k < j; ++k) {
       if (rig.joints[k].servo.channel == s.channel) {
-        return Error{ErrorCode::out_of_range, who + ": servo.channel " + std::to_string(s.channel) +
-                                                  " is also " + joint_label(rig, k) + "'s"};
+        return Error{ErrorCode::duplicate_name, who + ": servo.channel " +
+                                                    std::to_string(s.channel) + " is also " +
+                                                    joint_label(rig, k) + "'s"};
       }
     }
     if (!std::isfinite(s.min_units) || !std::isfinite(s.max_units) || s.min_units < kMinPulseUs ||
@@ -91,21 +92,12 @@ Result<std::unique_ptr<MaestroBus>> MaestroBus::open(const RigDescription& rig,
   if (auto s = check_rig_for_maestro(rig, options); !s) {
     return s.error();
   }
-  if (!stream) {
-    if (!opener) {
-      return Error{ErrorCode::io, "Maestro: neither a stream nor an opener was given"};
-    }
-    auto opened = opener();
-    if (!opened) {
-      return opened.error();
-    }
-    stream = std::move(opened.value());
-    if (!stream) {
-      return Error{ErrorCode::io, "Maestro: the opener returned no stream"};
-    }
+  auto opened = ServoLink::open_stream(std::move(stream), opener, "Maestro");
+  if (!opened) {
+    return opened.error();
   }
   std::unique_ptr<MaestroBus> bus(
-      new MaestroBus(rig, std::move(stream), std::move(opener), options));
+      new MaestroBus(rig, std::move(opened).value(), std::move(opener), options));
   if (auto s = bus->probe(); !s) {
     return s.error();
   }
@@ -115,6 +107,7 @@ Result<std::unique_ptr<MaestroBus>> MaestroBus::open(const RigDescription& rig,
 MaestroBus::MaestroBus(const RigDescription& rig, std::unique_ptr<ByteStream> stream,
                        StreamOpener opener, const MaestroOptions& options)
     : link_(std::move(stream), std::move(opener), options.link), options_(options) {
+  link_.set_health_check_every(options.health_check_every);
   for (std::size_t j = 0; j < 3; ++j) {
     const JointSpec& js = rig.joints[j];
     channels_[j] = static_cast<std::uint8_t>(js.servo.channel);
@@ -258,10 +251,16 @@ Status MaestroBus::probe() {
   const std::string settings = "check the port, the baud rate (" + std::to_string(options_.baud) +
                                "), the serial mode (" + framing + ") and the CRC setting (" +
                                (options_.framing.crc ? "on" : "off") + ")";
-  const std::string attempts = std::to_string(options_.link.retries + 1) + " attempts";
+  const std::string attempts =
+      std::to_string((options_.link.retries + 1) * options_.link.failure_threshold) + " attempts";
+  const ServoLinkCounters before = link_.counters();
 
   std::uint16_t bits = 0;
   if (const Attempt a = get_errors(&bits); a != Attempt::ok) {
+    if (link_.saw_line_noise(before)) {
+      return probe_error(error_code_of(a), where + ": Get Errors failed (" + describe(a) + ", " +
+                                               attempts + ")" + link_.line_noise_note(before));
+    }
     return probe_error(error_code_of(a), where + " did not answer Get Errors (" + describe(a) +
                                              ", " + attempts + "): " + settings);
   }
@@ -279,8 +278,8 @@ Status MaestroBus::probe() {
         std::string message = where;
         message += ": setting the speed and acceleration of channel ";
         message += std::to_string(channels_[j]);
-        message += std::string(" failed (") + describe(a) + ")";
-        return probe_error(error_code_of(a), message);
+        message += std::string(" failed (") + describe(a) + ", " + attempts + ")";
+        return probe_error(error_code_of(a), message + link_.line_noise_note(before));
       }
     }
   }
@@ -291,13 +290,13 @@ Status MaestroBus::probe() {
       message += " did not answer Get Position for channel ";
       message += std::to_string(channels_[j]);
       message += std::string(" (") + describe(a) + ", " + attempts + ")";
-      return probe_error(error_code_of(a), message);
+      return probe_error(error_code_of(a), message + link_.line_noise_note(before));
     }
   }
 
   if (const Attempt a = get_errors(&bits); a != Attempt::ok) {
-    return probe_error(error_code_of(a),
-                       where + " stopped answering Get Errors (" + describe(a) + ")");
+    return probe_error(error_code_of(a), where + " stopped answering Get Errors (" + describe(a) +
+                                             ", " + attempts + ")" + link_.line_noise_note(before));
   }
   if (bits != 0) {
     last_errors_ = bits;
@@ -312,7 +311,7 @@ Status MaestroBus::probe() {
   link_.set_state(DeviceState::inactive);
   link_.note_success();
   link_.set_error(std::string_view{});
-  writes_since_check_ = 0;
+  link_.restart_health_checks();
   line_error_checks_ = 0;
   return {};
 }
@@ -345,6 +344,9 @@ bool MaestroBus::handle_device_errors(std::uint16_t bits) noexcept {
   }
   last_errors_ = bits;
   ++link_.counters().device_errors;
+  if ((bits & maestro::error_bit::kSerialCrc) != 0) {
+    ++link_.counters().crc_errors;  // a command reached it corrupted: line noise
+  }
   std::array<char, 200> names{};
   maestro::format_errors(bits, names);
   if ((bits & ~maestro::kLineErrorBits) != 0) {
@@ -405,7 +407,7 @@ bool MaestroBus::activate(const Units& hold_units) noexcept {
     return false;
   }
   line_error_checks_ = 0;
-  writes_since_check_ = 0;
+  link_.restart_health_checks();
   link_.set_state(DeviceState::active);
   return true;
 }
@@ -431,14 +433,9 @@ bool MaestroBus::health_check(std::size_t target_bytes) noexcept {
   std::uint16_t bits = 0;
   bool wrote = false;
   const Attempt a = get_errors(&bits, target_bytes, &wrote);
-  if (target_bytes > 0) {
-    if (!wrote) {
-      return false;  // the targets never went out: the check stays due
-    }
-    ++link_.counters().target_writes;
-    writes_since_check_ = 0;
+  if (!link_.note_folded_health_check(wrote)) {
+    return false;
   }
-  ++link_.counters().health_checks;
   if (a != Attempt::ok) {
     return link_.state() == DeviceState::active;
   }
@@ -455,20 +452,15 @@ bool MaestroBus::write_targets(const Units& units) noexcept {
     return false;
   }
   const std::size_t n = encode_targets(targets, tx_);
-  if (writes_since_check_ + 1 >= options_.health_check_every &&
-      n + get_errors_size_ <= tx_.size()) {
-    // The check is due: Get Errors goes in the same write as the targets
-    // (one transfer on a USB adapter, not two).
+  if (link_.health_check_due()) {
+    // Get Errors goes in the same write as the targets (one transfer on a
+    // USB adapter, not two): tx_ has room for both (kTxBytes).
     return health_check(n);
   }
   if (write_packet(std::span(tx_.data(), n)) != Attempt::ok) {
     return false;
   }
-  ++link_.counters().target_writes;
-  if (++writes_since_check_ >= options_.health_check_every) {
-    writes_since_check_ = 0;
-    return health_check();
-  }
+  link_.note_target_write();
   return true;
 }
 
@@ -526,34 +518,15 @@ std::optional<std::array<std::uint16_t, 3>> MaestroBus::acceleration_limits() co
 }
 
 Status MaestroBus::reconnect() {
-  if (link_.state() == DeviceState::active) {
-    return Error{ErrorCode::out_of_range,
-                 "Maestro on " + link_.name() + ": reconnect while Active; deactivate first"};
-  }
-  if (auto s = link_.reopen(); !s) {
-    link_.set_error(s.error().message);
-    return s;
-  }
-  if (auto s = probe(); !s) {
-    return s;
-  }
-  ++link_.counters().reconnects;
-  return {};
+  return link_.reconnect("Maestro on", [this] { return probe(); });
 }
 
 Status MaestroBus::clear_fault() {
-  switch (link_.state()) {
-    case DeviceState::inactive:
-    case DeviceState::active:
-      return {};
-    case DeviceState::reconnecting:
-    case DeviceState::unconfigured:
-      return Error{ErrorCode::io, "Maestro on " + link_.name() +
-                                      ": the link is lost; reconnect() instead of clear_fault()"};
-    case DeviceState::fault:
-      break;
-  }
-  return probe();
+  return link_.clear_fault("Maestro on", [this] { return probe(); });
+}
+
+DeviceStatus MaestroBus::status() const {
+  return link_.status("Maestro on " + link_.name());
 }
 
 }  // namespace swingspin::drivers

@@ -71,6 +71,119 @@ ServoLink::ServoLink(std::unique_ptr<ByteStream> stream, StreamOpener opener,
   }
 }
 
+Result<std::unique_ptr<ByteStream>> ServoLink::open_stream(std::unique_ptr<ByteStream> stream,
+                                                           const StreamOpener& opener,
+                                                           std::string_view who) {
+  if (stream) {
+    return stream;
+  }
+  if (!opener) {
+    return Error{ErrorCode::usage, std::string(who) + ": neither a stream nor an opener was given"};
+  }
+  auto opened = opener();
+  if (!opened) {
+    return opened.error();
+  }
+  if (!opened.value()) {
+    return Error{ErrorCode::io, std::string(who) + ": the opener returned no stream"};
+  }
+  return std::move(opened).value();
+}
+
+Status ServoLink::reconnect(std::string_view who, const std::function<Status()>& probe) {
+  if (state_ == DeviceState::active) {
+    return Error{ErrorCode::invalid_state,
+                 std::string(who) + " " + name_ + ": reconnect while Active; deactivate first"};
+  }
+  if (auto s = reopen(); !s) {
+    set_error(s.error().message);
+    return s;
+  }
+  if (auto s = probe(); !s) {
+    return s;
+  }
+  ++counters_.reconnects;
+  return {};
+}
+
+Status ServoLink::clear_fault(std::string_view who, const std::function<Status()>& probe) {
+  switch (state_) {
+    case DeviceState::inactive:
+    case DeviceState::active:
+      return {};
+    case DeviceState::reconnecting:
+    case DeviceState::unconfigured:
+      return Error{ErrorCode::invalid_state,
+                   std::string(who) + " " + name_ +
+                       ": the link is lost; reconnect() instead of clear_fault()"};
+    case DeviceState::fault:
+      break;
+  }
+  // The probe gets the whole budget of a start (see the top of the header).
+  consecutive_failures_ = 0;
+  return probe();
+}
+
+DeviceStatus ServoLink::status(std::string name) const {
+  DeviceStatus st;
+  st.name = std::move(name);
+  st.state = state_;
+  st.fault = fault_;
+  st.last_error = std::string(last_error());
+  DeviceCounters& c = st.counters;
+  c.transactions = counters_.transactions;
+  c.retries = counters_.retries;
+  c.timeouts = counters_.timeouts;
+  c.crc_errors = counters_.crc_errors;
+  c.bad_replies = counters_.bad_replies;
+  c.io_errors = counters_.io_errors;
+  c.discarded_bytes = counters_.discarded_bytes;
+  c.failed_transactions = counters_.failed_transactions;
+  c.device_errors = counters_.device_errors;
+  c.link_losses = counters_.link_losses;
+  c.reconnects = counters_.reconnects;
+  return st;
+}
+
+bool ServoLink::note_folded_health_check(bool wrote) noexcept {
+  if (!wrote) {
+    return false;  // the targets never went out: the check stays due
+  }
+  ++counters_.target_writes;
+  ++counters_.health_checks;
+  writes_since_check_ = 0;
+  return true;
+}
+
+bool ServoLink::saw_line_noise(const ServoLinkCounters& before) const noexcept {
+  return counters_.crc_errors > before.crc_errors || counters_.bad_replies > before.bad_replies ||
+         counters_.discarded_bytes > before.discarded_bytes;
+}
+
+std::string ServoLink::line_noise_note(const ServoLinkCounters& before) const {
+  if (!saw_line_noise(before)) {
+    return {};
+  }
+  const std::uint64_t crc = counters_.crc_errors - before.crc_errors;
+  const std::uint64_t bad = counters_.bad_replies - before.bad_replies;
+  const std::uint64_t garbage = counters_.discarded_bytes - before.discarded_bytes;
+  std::string what;
+  const auto add = [&what](std::uint64_t n, const char* one, const char* many) {
+    if (n == 0) {
+      return;
+    }
+    what += what.empty() ? "" : ", ";
+    what += std::to_string(n) + " " + (n == 1 ? one : many);
+  };
+  add(crc, "CRC error", "CRC errors");
+  add(bad - std::min(bad, crc), "other malformed reply", "other malformed replies");
+  add(garbage, "byte of garbage", "bytes of garbage");
+  return "; the line corrupted the traffic (" + what +
+         "): line noise, not a setting of the device: check the cable and its connectors, its "
+         "length and termination, the ground between the devices and the adapter, and that the "
+         "baud rate is one the adapter keeps accurately";
+}
+
 void ServoLink::set_state(DeviceState state) noexcept {
   state_ = state;
   if (state == DeviceState::inactive || state == DeviceState::active) {
@@ -113,7 +226,7 @@ bool ServoLink::prepare() noexcept {
     lose_link();
     return false;
   }
-  if (waiting > 0) {
+  if (waiting > 0 && flush_before_attempts_) {
     counters_.discarded_bytes += static_cast<std::uint64_t>(waiting);
     stream_->flush_input();
   }

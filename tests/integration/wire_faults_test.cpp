@@ -10,7 +10,9 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
+#include <functional>
 #include <mutex>
 #include <numbers>
 #include <set>
@@ -31,6 +33,7 @@ namespace {
 
 using ::testing::AnyOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using Bytes = std::vector<std::uint8_t>;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -224,6 +227,155 @@ TEST(WireFaults, OnePercentCorruptionNeverAppliesACorruptedDynamixelInstruction)
   EXPECT_GT(r.applied, 300U);
   EXPECT_EQ(r.never_sent_but_applied, 0U) << "a corrupted instruction was applied";
   expect_codman_end(r.end, 1.0 * kDeg);
+}
+
+/// The serial port, with the replies to chosen instructions corrupted:
+/// while `corrupt(k)` says so for the k-th write (from 1), the last byte
+/// of the last status packet that answers it (a CRC byte) has a bit
+/// flipped. The driver then refuses the reply only once all of it has
+/// come, so no part of it is left to confuse the next attempt. A pattern
+/// of writes, not a rate: every run corrupts the same attempts, whatever
+/// the timing. Test-only (the pattern is a std::function).
+class CorruptingStream final : public test::ForwardingStream {
+ public:
+  struct Pattern {
+    std::function<bool(std::uint64_t)> corrupt;
+    std::atomic<bool> on{true};
+    std::atomic<std::uint64_t> corrupted{0};
+  };
+  CorruptingStream(std::unique_ptr<drivers::ByteStream> inner, std::shared_ptr<Pattern> pattern)
+      : ForwardingStream(std::move(inner)), pattern_(std::move(pattern)) {}
+  drivers::IoResult write(std::span<const std::uint8_t> bytes, double timeout_s) noexcept override {
+    ++writes_;
+    // Statuses expected (Protocol 2.0): one for Ping (0x01) and Read (0x02),
+    // one per id for Sync Read (0x82: LEN = INST + 4 + ids + CRC).
+    expected_ = 0;
+    if (bytes.size() >= 8) {
+      const std::size_t len = bytes[5] | (static_cast<std::size_t>(bytes[6]) << 8U);
+      expected_ = bytes[7] == 0x82 ? len - 7 : (bytes[7] == 0x01 || bytes[7] == 0x02 ? 1 : 0);
+    }
+    armed_ = pattern_->on.load() && pattern_->corrupt(writes_) && expected_ > 0;
+    header_.clear();
+    seen_ = 0;
+    status_end_ = 0;
+    index_ = 0;
+    return inner().write(bytes, timeout_s);
+  }
+  drivers::IoResult read(std::span<std::uint8_t> buf, double timeout_s) noexcept override {
+    const drivers::IoResult r = inner().read(buf, timeout_s);
+    for (std::size_t i = 0; i < r.bytes; ++i, ++index_) {
+      if (!armed_) {
+        continue;
+      }
+      if (index_ >= status_end_ && header_.size() < 7) {
+        header_.push_back(buf[i]);
+        if (header_.size() == 7) {
+          const std::size_t len = header_[5] | (static_cast<std::size_t>(header_[6]) << 8U);
+          status_end_ = index_ + 1 + len;  // the index after this status's last byte
+          ++seen_;
+        }
+        continue;
+      }
+      if (seen_ == expected_ && index_ + 1 == status_end_) {
+        buf[i] ^= 0x01U;
+        ++pattern_->corrupted;
+        armed_ = false;
+      }
+      if (index_ + 1 == status_end_) {
+        header_.clear();
+      }
+    }
+    return r;
+  }
+
+ private:
+  std::shared_ptr<Pattern> pattern_;
+  std::uint64_t writes_ = 0;
+  bool armed_ = false;
+  std::size_t expected_ = 0;
+  std::vector<std::uint8_t> header_;  // reserved: at most 7 bytes
+  std::size_t seen_ = 0;
+  std::size_t status_end_ = 0;
+  std::size_t index_ = 0;
+};
+
+struct NoisyOpen {
+  Result<std::unique_ptr<drivers::DynamixelBus>> bus = Error{ErrorCode::io, "not opened"};
+  std::shared_ptr<CorruptingStream::Pattern> pattern;
+};
+
+NoisyOpen open_dynamixel_on_noisy_line(const RigDescription& rig, const std::string& port,
+                                       std::function<bool(std::uint64_t)> corrupt) {
+  NoisyOpen o;
+  o.pattern = std::make_shared<CorruptingStream::Pattern>();
+  o.pattern->corrupt = std::move(corrupt);
+  auto pattern = o.pattern;
+  drivers::StreamOpener opener = [port, pattern]() -> Result<std::unique_ptr<drivers::ByteStream>> {
+    drivers::SerialOptions so;
+    so.port = port;
+    so.baud = 57600;
+    so.backend = drivers::SerialBackend::libserialport;
+    auto p = drivers::open_serial(so);
+    if (!p) {
+      return p.error();
+    }
+    return std::unique_ptr<drivers::ByteStream>(
+        std::make_unique<CorruptingStream>(std::move(p).value(), pattern));
+  };
+  drivers::DynamixelOptions dx;
+  dx.baud = 57600;
+  // A loaded machine may delay a clean reply: that must not count as noise.
+  dx.link.reply_timeout_s = 0.25;
+  o.bus = drivers::DynamixelBus::open(rig, nullptr, opener, dx);
+  return o;
+}
+
+TEST(WireFaults, AStartOverANoisyLineGetsTheBudgetTheTickPathHas) {
+  // Five replies in six corrupted: every exchange of the start needs up to
+  // six attempts, more than one transaction's three, fewer than the nine
+  // (three transactions) after which the tick path latches a fault. The
+  // probe, the session's first read and the activation all ride it out.
+  const RigDescription rig = load_rig("rigs/gimbal_yxy_dynamixel.toml");
+  LinkDir dir;
+  WireRig w = start_wire_rig(rig, dir.file("servos"));
+  NoisyOpen o =
+      open_dynamixel_on_noisy_line(rig, w.link, [](std::uint64_t k) { return k % 6 != 0; });
+  ASSERT_TRUE(o.bus) << o.bus.error().message;
+  drivers::DynamixelBus& bus = **o.bus;
+  EXPECT_EQ(bus.state(), DeviceState::inactive);
+  EXPECT_GT(bus.counters().failed_transactions, 10U) << "transactions failed and were repeated";
+  EXPECT_GE(bus.counters().crc_errors, 4 * bus.counters().failed_transactions);
+  app::HardwareParts parts;
+  parts.bus = std::move(o.bus).value();
+  parts.description = "a noisy line";
+  auto s = app::RigSession::open_hardware(rig, {}, std::move(parts), std::nullopt);
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_EQ((*s)->bus().state(), DeviceState::active);
+  const std::uint64_t corrupted = o.pattern->corrupted.load();
+  EXPECT_GT(corrupted, 80U);
+  // The line clean again: the rig moves (the tick path's own budget is
+  // tested on a line with a rate of corruption above).
+  o.pattern->on = false;
+  const Rotation target = rotation_from_isb(0.0, 0.0, 0.0);
+  auto m = (*s)->move_to(target, PlanMode::swing_then_spin);
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_LT((*s)->measured_orientation().angular_distance_rad(target), 1.0 * kDeg);
+}
+
+TEST(WireFaults, ALineThatCorruptsEveryReplyFailsTheStartSayingItIsLineNoise) {
+  const RigDescription rig = load_rig("rigs/gimbal_yxy_dynamixel.toml");
+  LinkDir dir;
+  WireRig w = start_wire_rig(rig, dir.file("servos"));
+  NoisyOpen o = open_dynamixel_on_noisy_line(rig, w.link, [](std::uint64_t) { return true; });
+  ASSERT_FALSE(o.bus);
+  const std::string& m = o.bus.error().message;
+  EXPECT_EQ(o.bus.error().code, ErrorCode::device) << m;
+  EXPECT_THAT(m, HasSubstr("id 1 (joint 0 ('plane_of_elevation'))")) << m;
+  EXPECT_THAT(m, HasSubstr("Ping failed (replies that fail their checks, 9 attempts)")) << m;
+  EXPECT_THAT(m, HasSubstr("9 CRC errors")) << m;
+  EXPECT_THAT(m, HasSubstr("line noise, not a setting of the device")) << m;
+  EXPECT_THAT(m, Not(HasSubstr("Status Return Level"))) << m;
+  EXPECT_THAT(m, Not(HasSubstr("check its id"))) << m;
 }
 
 TEST(WireFaults, ADisconnectMidMotionStopsItAndTheBusComesBackInactive) {

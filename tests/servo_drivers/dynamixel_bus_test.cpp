@@ -5,11 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "bus_fixture.hpp"
 #include "fake_dynamixel.hpp"
 #include "servo_test_rigs.hpp"
 #include "support/memory_stream.hpp"
@@ -56,48 +58,22 @@ class TimeoutRecorder final : public ByteStream {
   std::vector<double> read_timeouts;
 };
 
-class DynamixelBusTest : public ::testing::Test {
+class DynamixelBusTest
+    : public servo_test::BusFixture<DynamixelBus, FakeDynamixelBus, DynamixelOptions> {
  protected:
-  DynamixelBusTest() {
+  DynamixelBusTest() : BusFixture(dynamixel_rig()) {
     fake.add(1, 2048);
     fake.add(2, 1000);
     fake.add(3, 3000);
   }
 
-  FakeDynamixelBus fake;
-  test::MemoryStream* stream = nullptr;  // owned by the bus
-  int reopens = 0;
-  std::unique_ptr<DynamixelBus> bus;
   const ServoBus::Units kPresent = {2048.0, 1000.0, 3000.0};
-
-  StreamOpener opener() {
-    return [this]() -> Result<std::unique_ptr<ByteStream>> {
-      auto s = std::make_unique<test::MemoryStream>(fake.responder());
-      stream = s.get();
-      ++reopens;
-      return std::unique_ptr<ByteStream>(std::move(s));
-    };
-  }
-
-  Result<std::unique_ptr<DynamixelBus>> open_bus(const DynamixelOptions& options = {},
-                                                 const RigDescription& rig = dynamixel_rig()) {
-    auto s = std::make_unique<test::MemoryStream>(fake.responder());
-    stream = s.get();
-    return DynamixelBus::open(rig, std::move(s), opener(), options);
-  }
-
-  void open_ok(const DynamixelOptions& options = {}, const RigDescription& rig = dynamixel_rig()) {
-    auto r = open_bus(options, rig);
-    ASSERT_TRUE(r) << r.error().message;
-    bus = std::move(r.value());
-  }
 
   void activate_ok() {
     ASSERT_TRUE(bus->activate(kPresent)) << bus->last_error();
     ASSERT_EQ(bus->state(), DeviceState::active);
   }
 
-  [[nodiscard]] std::size_t writes() const { return stream->writes.size(); }
   FakeDynamixelBus::Servo& servo(std::uint8_t id) { return fake.servos.at(id); }
 };
 
@@ -142,7 +118,7 @@ TEST_F(DynamixelBusTest, AServoOutsidePositionModeIsRefusedByName) {
   servo(2).table[11] = 1;
   auto r = open_bus();
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, ErrorCode::out_of_range);
+  EXPECT_EQ(r.error().code, ErrorCode::device_config);
   EXPECT_NE(r.error().message.find("id 2"), std::string::npos);
   EXPECT_NE(r.error().message.find("velocity control"), std::string::npos);
   EXPECT_TRUE(fake.of(0x03).empty());  // nothing was changed
@@ -161,6 +137,7 @@ TEST_F(DynamixelBusTest, PositionModeIsSetOnRequestOnlyWithTorqueOff) {
   servo(3).table[64] = 1;  // torque on
   auto r = open_bus(o);
   ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::invalid_state);
   EXPECT_NE(r.error().message.find("torque on"), std::string::npos);
   EXPECT_EQ(servo(3).table[11], 1);
 }
@@ -169,7 +146,7 @@ TEST_F(DynamixelBusTest, ARigRangeBeyondTheServosLimitsIsRefused) {
   FakeDynamixelBus::set32(servo(1), 48, 3000);  // max position limit
   auto r = open_bus();
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, ErrorCode::out_of_range);
+  EXPECT_EQ(r.error().code, ErrorCode::device_config);
   EXPECT_NE(r.error().message.find("position limits 0..3000"), std::string::npos);
 }
 
@@ -181,7 +158,93 @@ TEST_F(DynamixelBusTest, AStatusReturnLevelOfZeroIsExplained) {
   };
   auto r = open_bus();
   ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::timeout);
   EXPECT_NE(r.error().message.find("Status Return Level (68)"), std::string::npos);
+  EXPECT_EQ(r.error().message.find("line noise"), std::string::npos) << r.error().message;
+}
+
+/// Flips one bit of the CRC of every reply while `corrupt` says so (the
+/// reply's index counted from 0), as a noisy line does.
+std::function<Bytes(const Bytes&)> corrupting(std::function<bool(int)> corrupt) {
+  auto n = std::make_shared<int>(0);
+  return [n, corrupt = std::move(corrupt)](const Bytes& reply) {
+    Bytes r = reply;
+    if (!r.empty() && corrupt((*n)++)) {
+      r.back() ^= 0x10;
+    }
+    return r;
+  };
+}
+
+TEST_F(DynamixelBusTest, CorruptedReadRepliesAreLineNoiseNotAStatusReturnLevel) {
+  // Ping answers come through; every Read reply of id 1 fails its CRC.
+  fake.tamper = [this, inner = corrupting([](int) { return true; })](const Bytes& reply) {
+    return fake.received.back().instruction == 0x02 ? inner(reply) : reply;
+  };
+  auto r = open_bus();
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::device);
+  const std::string& m = r.error().message;
+  EXPECT_EQ(m.find("may be 0"), std::string::npos) << m;
+  EXPECT_EQ(m.find("set it to 1 or 2"), std::string::npos) << m;
+  EXPECT_NE(m.find("reading Status Return Level (68) failed (replies that fail their checks, 9 "
+                   "attempts)"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("9 CRC errors"), std::string::npos) << m;
+  EXPECT_NE(m.find("line noise, not a setting of the device"), std::string::npos) << m;
+}
+
+TEST_F(DynamixelBusTest, TimeoutsAfterCorruptedRepliesAreLineNoiseToo) {
+  // A corrupted LEN leaves the driver waiting for bytes that never come:
+  // timeouts, with garbage on the line. Not a Status Return Level of 0.
+  fake.tamper = [this](const Bytes& reply) {
+    if (fake.received.back().instruction != 0x02) {
+      return reply;
+    }
+    Bytes r = reply;
+    r[5] = 0x40;  // LEN 64: far more than comes
+    return r;
+  };
+  auto r = open_bus();
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::timeout);
+  EXPECT_EQ(r.error().message.find("may be 0"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("line noise"), std::string::npos) << r.error().message;
+}
+
+TEST_F(DynamixelBusTest, OpenRidesOutTheCorruptionTheTickPathRidesOut) {
+  // Five corrupted replies, then a good one, over and over: every exchange
+  // of the probe needs six attempts, two transactions of three. The tick
+  // path latches a fault only after nine (three transactions), so must the
+  // start: it succeeds, and counts what it saw.
+  fake.tamper = corrupting([](int k) { return k % 6 != 5; });
+  open_ok();
+  EXPECT_EQ(bus->state(), DeviceState::inactive);
+  EXPECT_GT(bus->counters().crc_errors, 40U);
+  EXPECT_EQ(bus->counters().crc_errors, bus->counters().bad_replies);
+  EXPECT_EQ(bus->counters().crc_errors, 5U * bus->counters().failed_transactions);
+  // The first read of a session, before anything moves, has that budget
+  // too; and so has the activation.
+  const auto p = bus->read_positions();
+  ASSERT_TRUE(p.has_value());
+  EXPECT_DOUBLE_EQ((*p)[1], 1000.0);
+  activate_ok();
+  const DeviceStatus st = bus->status();
+  EXPECT_EQ(st.state, DeviceState::active);
+  EXPECT_EQ(st.counters.crc_errors, bus->counters().crc_errors);
+  EXPECT_NE(st.name.find("Dynamixel bus on memory"), std::string::npos) << st.name;
+}
+
+TEST_F(DynamixelBusTest, CorruptionBeyondTheBudgetFailsOpenSayingItIsLineNoise) {
+  fake.tamper = corrupting([](int k) { return k % 10 != 9; });  // nine in a row
+  auto r = open_bus();
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("Ping failed (replies that fail their checks, 9 attempts)"),
+            std::string::npos)
+      << r.error().message;
+  EXPECT_NE(r.error().message.find("9 CRC errors"), std::string::npos) << r.error().message;
+  EXPECT_EQ(r.error().message.find("check its id"), std::string::npos) << r.error().message;
 }
 
 TEST_F(DynamixelBusTest, AHardwareErrorAtOpenLeavesTheBusInFaultForReboot) {
@@ -205,11 +268,15 @@ TEST_F(DynamixelBusTest, ActivateSeedsGoalFromHoldUnitsThenEnablesTorque) {
   open_ok();
   const std::size_t n = writes();
   activate_ok();
+  // Sync Read of Goal Position (116, 4 bytes) of ids 1, 2, 3, by the
+  // fake's own encoder.
+  const Bytes sync_read_goal =
+      FakeDynamixelBus::packet(0xFE, {0x82, 0x74, 0x00, 0x04, 0x00, 0x01, 0x02, 0x03});
   const std::vector<Bytes> expected = {kSyncReadPresent123, kSyncWriteGoal2048_1000_3000,
-                                       kTorqueOn123};
-  ASSERT_GE(writes(), n + 4);
+                                       sync_read_goal, kTorqueOn123};
+  ASSERT_EQ(writes(), n + 5);
   EXPECT_EQ(std::vector<Bytes>(stream->writes.begin() + static_cast<std::ptrdiff_t>(n),
-                               stream->writes.begin() + static_cast<std::ptrdiff_t>(n + 3)),
+                               stream->writes.begin() + static_cast<std::ptrdiff_t>(n + 4)),
             expected);
   EXPECT_EQ(fake.received.back().instruction, 0x82);  // Sync Read of Torque Enable
   EXPECT_EQ(fake.received.back().params, (Bytes{64, 0, 1, 0, 1, 2, 3}));
@@ -217,6 +284,56 @@ TEST_F(DynamixelBusTest, ActivateSeedsGoalFromHoldUnitsThenEnablesTorque) {
     EXPECT_EQ(servo(id).table[64], 1);
   }
   EXPECT_EQ(FakeDynamixelBus::get32(servo(2), 116), 1000);
+}
+
+/// Loses the first `n` Sync Writes at `address` (as the line corrupting
+/// them: the servos drop a packet whose CRC fails, and say nothing).
+std::function<bool(const FakeDynamixelBus::Instruction&)> lose_sync_writes(std::uint8_t address,
+                                                                           int n) {
+  auto left = std::make_shared<int>(n);
+  return [address, left](const FakeDynamixelBus::Instruction& i) {
+    if (i.instruction != 0x83 || i.params.empty() || i.params[0] != address || *left == 0) {
+      return false;
+    }
+    --*left;
+    return true;
+  };
+}
+
+TEST_F(DynamixelBusTest, ASyncWriteTheLineLostIsSentAgainUntilTheServosShowIt) {
+  open_ok();
+  // The goal left in a servo differs from the hold (a servo that missed
+  // the new goal would drive to it once its torque is on).
+  FakeDynamixelBus::set32(servo(2), 116, 1090);
+  fake.lose = lose_sync_writes(116, 1);
+  ASSERT_TRUE(bus->activate(kPresent)) << bus->last_error();
+  EXPECT_EQ(FakeDynamixelBus::get32(servo(2), 116), 1000);
+  EXPECT_EQ(fake.of(0x83).size(), 3U) << "goal twice, torque once";
+  bus->deactivate();
+  ASSERT_EQ(servo(1).table[64], 0);
+  fake.lose = lose_sync_writes(64, 1);
+  const std::size_t sync_writes = fake.of(0x83).size();
+  ASSERT_TRUE(bus->activate(kPresent)) << bus->last_error();
+  EXPECT_EQ(fake.of(0x83).size(), sync_writes + 3U) << "goal once, torque twice";
+  EXPECT_EQ(servo(1).table[64], 1);
+}
+
+TEST_F(DynamixelBusTest, TorqueNeverGoesOnOverAGoalAServoKeepsMissing) {
+  open_ok();
+  FakeDynamixelBus::set32(servo(3), 116, 3090);
+  fake.lose = lose_sync_writes(116, 9);  // (1 + retries) x failure_threshold writes, all lost
+  EXPECT_FALSE(bus->activate(kPresent));
+  EXPECT_EQ(bus->state(), DeviceState::inactive);
+  EXPECT_NE(bus->last_error().find("id 3 (joint 2 'axial_rotation')"), std::string_view::npos)
+      << bus->last_error();
+  EXPECT_NE(bus->last_error().find("did not take Goal Position 3000 (116) in 9 writes"),
+            std::string_view::npos)
+      << bus->last_error();
+  EXPECT_EQ(fake.of(0x83).size(), 9U) << "no torque write";
+  for (std::uint8_t id = 1; id <= 3; ++id) {
+    EXPECT_EQ(servo(id).table[64], 0) << "id " << int{id};
+  }
+  EXPECT_TRUE(bus->activate(kPresent)) << bus->last_error();  // the line clean again
 }
 
 TEST_F(DynamixelBusTest, AHoldFarFromWhereTheServoStandsIsRefused) {
@@ -357,6 +474,7 @@ TEST_F(DynamixelBusTest, AServoReportingACrcErrorIsAskedAgain) {
   };
   EXPECT_TRUE(bus->read_positions().has_value());
   EXPECT_EQ(bus->counters().bad_replies, 1U);
+  EXPECT_EQ(bus->counters().crc_errors, 1U);  // as the servo reported it
   EXPECT_EQ(bus->state(), DeviceState::inactive);
 }
 
@@ -375,6 +493,7 @@ TEST_F(DynamixelBusTest, ACorruptedStatusIsCountedAndRetriedNeverUsed) {
   ASSERT_TRUE(p.has_value());
   EXPECT_DOUBLE_EQ((*p)[0], 2048.0);  // the retried, clean reading
   EXPECT_EQ(bus->counters().bad_replies, 1U);
+  EXPECT_EQ(bus->counters().crc_errors, 1U);
   EXPECT_EQ(bus->counters().retries, 1U);
 }
 
@@ -403,8 +522,14 @@ TEST_F(DynamixelBusTest, AStatusFromAnIdNotAskedIsABadReply) {
     r.insert(r.end(), reply.begin(), reply.end());
     return r;
   };
+  // Inactive: the read has the whole budget of the tick path, three
+  // transactions of three attempts, and then the fault the tick path
+  // would have latched.
   EXPECT_FALSE(bus->read_positions().has_value());
-  EXPECT_EQ(bus->counters().bad_replies, 3U);
+  EXPECT_EQ(bus->counters().bad_replies, 9U);
+  EXPECT_EQ(bus->counters().crc_errors, 0U);
+  EXPECT_EQ(bus->state(), DeviceState::fault);
+  EXPECT_EQ(bus->fault(), DeviceFault::bad_reply);
 }
 
 TEST_F(DynamixelBusTest, TruncatedRepliesTimeOutAndLatchAtTheThreshold) {
@@ -436,7 +561,9 @@ TEST_F(DynamixelBusTest, ALostLinkStopsWritingAndReconnectLandsInactive) {
   EXPECT_EQ(bus->fault(), DeviceFault::link_lost);
   EXPECT_FALSE(bus->read_positions().has_value());
   bus->deactivate();
-  EXPECT_FALSE(bus->reboot().ok());
+  const Status rebooted = bus->reboot();
+  ASSERT_FALSE(rebooted.ok());
+  EXPECT_EQ(rebooted.error().code, ErrorCode::invalid_state);
   EXPECT_EQ(writes(), n);
 
   ASSERT_TRUE(bus->reconnect().ok()) << bus->last_error();
@@ -461,7 +588,12 @@ TEST_F(DynamixelBusTest, RebootIsRefusedWhileActive) {
   activate_ok();
   const Status s = bus->reboot();
   ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::invalid_state);
   EXPECT_NE(s.error().message.find("Active"), std::string::npos);
+  const Status r = bus->reconnect();
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::invalid_state);
+  EXPECT_NE(r.error().message.find("reconnect while Active"), std::string::npos);
   EXPECT_EQ(fake.reboots, 0);
 }
 
@@ -487,9 +619,11 @@ TEST_F(DynamixelBusTest, RigsAndOptionsTheBusCannotServeAreRefused) {
   rig.joints[0].servo.bus = BusKind::maestro;
   auto r = open_bus({}, rig);
   ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::usage);
   EXPECT_NE(r.error().message.find("not dynamixel"), std::string::npos);
   r = open_bus({}, dynamixel_rig({1, 2, 1}));
   ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::duplicate_name);
   EXPECT_NE(r.error().message.find("id 1 is also joint 0"), std::string::npos);
   r = open_bus({}, dynamixel_rig({1, 2, 253}));
   ASSERT_FALSE(r);

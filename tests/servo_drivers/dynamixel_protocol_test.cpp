@@ -3,7 +3,9 @@
 // computed offline bit by bit, and a bit-serial CRC reference.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <random>
 #include <vector>
 
 #include "fake_dynamixel.hpp"
@@ -128,6 +130,52 @@ TEST(DynamixelProtocol, HeaderPatternInParametersIsStuffedAndCountedInLength) {
   const Bytes one_ff = {0x00, 0xFF, 0xFD, 0x00};
   const Bytes e = encoded([&](auto out) { return encode_write(1, 116, one_ff, out); });
   EXPECT_EQ(e.size(), 16U);
+}
+
+TEST(DynamixelProtocol, NoInstructionIsLongerThanMaxInstructionBytesSays) {
+  // The bound a driver sizes its buffers by: 10 bytes of frame (header,
+  // reserved, id, LEN, INST, CRC), the parameters, and one stuffed FD per
+  // FF FF FD among them, which can occur at most once per three bytes.
+  // Counted here independently of the encoder, on Sync Writes of goal
+  // positions to three ids (19 parameter bytes) with seeded random goals
+  // and goals made of the header pattern.
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> pick(0, 3);
+  const std::array<std::uint8_t, 4> bytes = {0x00, 0xFD, 0xFF, 0x12};
+  const std::array<std::uint8_t, 3> ids = {1, 2, 3};
+  std::size_t longest = 0;
+  for (int round = 0; round < 3000; ++round) {
+    std::array<std::uint8_t, 12> data{};
+    for (std::size_t i = 0; i < data.size(); ++i) {
+      data[i] = round == 0 ? std::array<std::uint8_t, 3>{0xFF, 0xFF, 0xFD}[i % 3]
+                           : bytes[static_cast<std::size_t>(pick(rng))];
+    }
+    // The parameters as sent before stuffing: address, length, id + data.
+    Bytes params = {0x74, 0x00, 0x04, 0x00};
+    for (std::size_t j = 0; j < 3; ++j) {
+      params.push_back(ids[j]);
+      params.insert(params.end(), data.begin() + static_cast<std::ptrdiff_t>(4 * j),
+                    data.begin() + static_cast<std::ptrdiff_t>(4 * j + 4));
+    }
+    std::size_t patterns = 0;
+    for (std::size_t i = 0; i + 2 < params.size(); ++i) {
+      if (params[i] == 0xFF && params[i + 1] == 0xFF && params[i + 2] == 0xFD) {
+        ++patterns;
+        i += 2;
+      }
+    }
+    const Bytes e = encoded([&](auto out) { return encode_sync_write(116, 4, ids, data, out); });
+    ASSERT_EQ(e.size(), 10 + params.size() + patterns) << "round " << round;
+    EXPECT_LE(e.size(), max_instruction_bytes(params.size()));
+    longest = std::max(longest, e.size());
+  }
+  EXPECT_GT(longest, 10 + 19U) << "stuffing occurred";
+  EXPECT_EQ(max_instruction_bytes(19), 10 + 19 + 6U);
+  // A Sync Read of three ids (7 parameter bytes) has no room for the
+  // pattern: ids stop at 252.
+  const Bytes sr = encoded([&](auto out) { return encode_sync_read(70, 1, ids, out); });
+  EXPECT_EQ(sr.size(), 17U);
+  EXPECT_LE(sr.size(), max_instruction_bytes(7));
 }
 
 TEST(DynamixelProtocol, EncodersRefuseBadIdsEmptyListsAndShortBuffers) {

@@ -37,7 +37,9 @@ class FakeDynamixelBus {
 
   std::map<std::uint8_t, Servo> servos;
   std::vector<Instruction> received;
-  int drop_replies = 0;                       ///< replies to the next this many instructions lost
+  int drop_replies = 0;  ///< replies to the next this many instructions lost
+  /// Instructions the servos never see (as one the line corrupted).
+  std::function<bool(const Instruction&)> lose;
   std::function<Bytes(const Bytes&)> tamper;  ///< rewrites one instruction's whole reply
   Bytes garbage_before_reply;                 ///< sent before every reply
   bool echo = false;                          ///< the adapter echoes every instruction back
@@ -241,6 +243,9 @@ class FakeDynamixelBus {
     received.push_back(ins);
     if (echo) {
       out = w;
+    }
+    if (lose && lose(ins)) {
+      return out;
     }
     Bytes reply = respond(ins);
     if (reply.empty()) {

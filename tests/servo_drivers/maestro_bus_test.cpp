@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "bus_fixture.hpp"
 #include "fake_maestro.hpp"
 #include "servo_test_rigs.hpp"
 #include "support/memory_stream.hpp"
@@ -24,43 +25,13 @@ using servo_test::maestro_rig;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-class MaestroBusTest : public ::testing::Test {
+class MaestroBusTest : public servo_test::BusFixture<MaestroBus, FakeMaestro, MaestroOptions> {
  protected:
-  FakeMaestro fake;
-  test::MemoryStream* stream = nullptr;  // owned by the bus
-  int reopens = 0;
-  std::unique_ptr<MaestroBus> bus;
-
-  StreamOpener opener() {
-    return [this]() -> Result<std::unique_ptr<ByteStream>> {
-      auto s = std::make_unique<test::MemoryStream>(fake.responder());
-      stream = s.get();
-      ++reopens;
-      return std::unique_ptr<ByteStream>(std::move(s));
-    };
-  }
-
-  Result<std::unique_ptr<MaestroBus>> open_bus(const MaestroOptions& options = {},
-                                               const RigDescription& rig = maestro_rig()) {
-    auto s = std::make_unique<test::MemoryStream>(fake.responder());
-    stream = s.get();
-    return MaestroBus::open(rig, std::move(s), opener(), options);
-  }
-
-  void open_ok(const MaestroOptions& options = {}, const RigDescription& rig = maestro_rig()) {
-    auto r = open_bus(options, rig);
-    ASSERT_TRUE(r) << r.error().message;
-    bus = std::move(r.value());
-  }
+  MaestroBusTest() : BusFixture(maestro_rig()) {}
 
   void activate_ok(const ServoBus::Units& hold = {1500.0, 2300.0, 1100.3}) {
     ASSERT_TRUE(bus->activate(hold)) << bus->last_error();
     ASSERT_EQ(bus->state(), DeviceState::active);
-  }
-
-  [[nodiscard]] std::size_t writes() const { return stream->writes.size(); }
-  [[nodiscard]] std::vector<Bytes> writes_from(std::size_t n) const {
-    return {stream->writes.begin() + static_cast<std::ptrdiff_t>(n), stream->writes.end()};
   }
 };
 
@@ -131,8 +102,26 @@ TEST_F(MaestroBusTest, ASilentMaestroFailsOpenWithTheSettingsToCheck) {
   EXPECT_NE(r.error().message.find("did not answer Get Errors"), std::string::npos);
   EXPECT_NE(r.error().message.find("compact protocol"), std::string::npos);
   EXPECT_NE(r.error().message.find("memory"), std::string::npos);  // the port
-  // One Get Errors and its two retries, nothing else.
-  EXPECT_EQ(fake.commands(), (Bytes{0xA1, 0xA1, 0xA1}));
+  // One Get Errors, with the budget of a start ((1 + 2 retries) x
+  // failure_threshold 3: what the tick path gets before it latches a
+  // fault), nothing else.
+  EXPECT_EQ(fake.commands(), Bytes(9, 0xA1));
+  EXPECT_NE(r.error().message.find("9 attempts"), std::string::npos) << r.error().message;
+}
+
+TEST_F(MaestroBusTest, OpenRidesOutAsManyLostRepliesAsTheTickPathDoes) {
+  // Eight lost replies in a row: more than one transaction's three
+  // attempts, fewer than the nine the tick path gets before a fault.
+  fake.drop_replies = 8;
+  open_ok();
+  EXPECT_EQ(bus->state(), DeviceState::inactive);
+  EXPECT_EQ(bus->counters().timeouts, 8U);
+  EXPECT_EQ(bus->counters().failed_transactions, 2U);
+  // The first Get Errors, asked nine times: eight lost, one answered.
+  const Bytes c = fake.commands();
+  ASSERT_GE(c.size(), 10U);
+  EXPECT_EQ(Bytes(c.begin(), c.begin() + 9), Bytes(9, 0xA1));
+  EXPECT_NE(c[9], 0xA1) << "then the probe goes on";
 }
 
 TEST_F(MaestroBusTest, ErrorsOnOurOwnCommandsFailOpenNamingThem) {
@@ -469,7 +458,10 @@ TEST_F(MaestroBusTest, ALostLinkStopsWritingAndReconnectLandsInactive) {
   EXPECT_FALSE(bus->read_positions().has_value());
   bus->deactivate();
   EXPECT_EQ(writes(), n);
-  EXPECT_FALSE(bus->clear_fault().ok());
+  const Status cleared = bus->clear_fault();
+  ASSERT_FALSE(cleared.ok());
+  EXPECT_EQ(cleared.error().code, ErrorCode::invalid_state);
+  EXPECT_NE(cleared.error().message.find("reconnect()"), std::string::npos);
 
   ASSERT_TRUE(bus->reconnect().ok()) << bus->last_error();
   EXPECT_EQ(reopens, 1);
@@ -539,15 +531,17 @@ TEST_F(MaestroBusTest, RigsAndOptionsTheMaestroCannotServeAreRefused) {
   rig.joints[1].servo.bus = BusKind::dynamixel;
   auto r = open_bus({}, rig);
   ASSERT_FALSE(r);
-  EXPECT_EQ(r.error().code, ErrorCode::out_of_range);
+  EXPECT_EQ(r.error().code, ErrorCode::usage);  // a rig for another driver
   EXPECT_NE(r.error().message.find("joint 1 ('elevation')"), std::string::npos);
 
   r = open_bus({}, maestro_rig({3, 4, 3}));
   ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::duplicate_name);
   EXPECT_NE(r.error().message.find("also joint 0"), std::string::npos);
 
   r = open_bus({}, maestro_rig({3, 4, 24}));
   ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::out_of_range);
   EXPECT_NE(r.error().message.find("outside 0..23"), std::string::npos);
 
   rig = maestro_rig();

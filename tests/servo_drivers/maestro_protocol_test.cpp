@@ -127,6 +127,33 @@ TEST(MaestroProtocol, QueriesAndGoHomeInBothProtocols) {
             (Bytes{0xAA, 0x0C, 0x22}));
 }
 
+TEST(MaestroProtocol, MaxPacketBytesBoundsEveryEncodingAndIsReachedWithPololuAndCrc) {
+  // 5.a-5.d: the Pololu protocol's header is AA, the device number and the
+  // command with its MSB cleared; CRC-7 adds a byte; the compact protocol
+  // is the command byte alone. Data bytes by command (section 5.e): Set
+  // Target 3, Set Multiple Targets 2 + 2n, Get Position 1, Get Errors 0.
+  const Framing longest{Protocol::pololu, 12, true};
+  const Framing shortest{Protocol::compact, 0, false};
+  const std::array<std::uint16_t, 3> three = {4000, 6000, 8000};
+  for (const Framing& f : {longest, shortest}) {
+    const std::size_t less = f.protocol == Protocol::pololu ? 0 : 2;
+    const std::size_t crc = f.crc ? 0 : 1;
+    EXPECT_EQ(encoded([&](auto out) { return encode_set_target(f, 5, 6000, out); }).size(),
+              max_packet_bytes(3) - less - crc);
+    EXPECT_EQ(
+        encoded([&](auto out) { return encode_set_multiple_targets(f, 3, three, out); }).size(),
+        max_packet_bytes(2 + 2 * 3) - less - crc);
+    EXPECT_EQ(encoded([&](auto out) { return encode_get_position(f, 5, out); }).size(),
+              max_packet_bytes(1) - less - crc);
+    EXPECT_EQ(encoded([&](auto out) { return encode_get_errors(f, out); }).size(),
+              max_packet_bytes(0) - less - crc);
+  }
+  const std::array<std::uint16_t, 24> all{};
+  EXPECT_EQ(
+      encoded([&](auto out) { return encode_set_multiple_targets(longest, 0, all, out); }).size(),
+      kMaxPacketBytes);
+}
+
 TEST(MaestroProtocol, Crc7OfTheManualsExampleIs6B) {
   const std::array<std::uint8_t, 4> msg = {0xAA, 0x01, 0x10, 0x00};
   EXPECT_EQ(crc7(msg), 0x6B);

@@ -22,8 +22,12 @@
 //  - activate(hold_units): Sync Read of Present Position (a fresh valid
 //    read; hold_units farther than max_activation_jump_units from it are
 //    refused: the servos would jump), Sync Write of Goal Position (116) =
-//    hold_units, Sync Write of Torque Enable (64) = 1, and a Sync Read of
-//    Torque Enable that must show it on for every servo. Then Active.
+//    hold_units read back with a Sync Read of Goal Position, then Sync
+//    Write of Torque Enable (64) = 1 read back with a Sync Read of Torque
+//    Enable. A Sync Write gets no status, and one the line corrupted is
+//    dropped unseen: each is sent again until every servo shows it, at most
+//    (1 + retries) x failure_threshold times, an exchange's budget (torque
+//    never goes on over a goal a servo missed). Then Active.
 //  - write_targets(): one Sync Write of Goal Position (no reply comes);
 //    every health_check_every writes a Sync Read of Hardware Error Status
 //    checks the link and the servos.
@@ -143,17 +147,23 @@ class DynamixelBus final : public ServoBus {
   [[nodiscard]] DeviceState state() const noexcept override { return link_.state(); }
   [[nodiscard]] DeviceFault fault() const noexcept override { return link_.fault(); }
 
-  // --- beyond the seam ----------------------------------------------------
-  /// Setup-time, never from the tick: re-opens through the opener and
-  /// probes; Inactive on success. Refused while Active.
-  Status reconnect();
-  /// Setup-time: Fault -> probe -> Inactive. No effect (ok) when Inactive
-  /// or Active; an error while Reconnecting (reconnect()) or when a
+  // --- the seam's lifecycle face (setup-time, never from the tick) -------
+  /// Re-opens through the opener and probes; Inactive on success.
+  /// invalid_state while Active; device when a hardware error persists
+  /// (the bus is then in Fault: reboot()).
+  Status reconnect() override;
+  /// Fault -> probe -> Inactive. No effect (ok) when Inactive or Active;
+  /// invalid_state while Reconnecting (reconnect()); device when a
   /// hardware error persists (reboot()).
-  Status clear_fault();
+  Status clear_fault() override;
+  /// "Dynamixel bus on PORT", the link's state, counts and last error.
+  [[nodiscard]] DeviceStatus status() const override;
+
+  // --- beyond the seam ----------------------------------------------------
   /// Setup-time: Reboot (0x08) every servo, wait for each to answer Ping
   /// (reboot_timeout_s), probe; Inactive with torque off. From Inactive or
-  /// Fault; refused while Active (the limb would drop) or Reconnecting.
+  /// Fault; invalid_state while Active (the limb would drop) or
+  /// Reconnecting.
   Status reboot();
 
   [[nodiscard]] const std::array<DynamixelServoInfo, 3>& servos() const noexcept { return servos_; }
@@ -193,11 +203,11 @@ class DynamixelBus final : public ServoBus {
   /// numbers; false when it latched a fault.
   bool check_replies(Attempt a, std::span<const std::size_t> joints, const char* what) noexcept;
   void fault_hardware_error(std::size_t joint) noexcept;
-  /// Sync Read of Hardware Error Status; false when the bus left Active.
-  /// With `target_bytes`, tx_ holds a Sync Write of the targets that goes
-  /// out in the same write, just before the Sync Read (one transfer); it
-  /// counts in target_writes once written, and false when it was not.
-  bool health_check(std::size_t target_bytes = 0) noexcept;
+  /// Sync Read of Hardware Error Status, after the Sync Write of the
+  /// targets in the first `target_bytes` of tx_, in the same write (one
+  /// transfer); the targets count in target_writes once written. False
+  /// when they were not, or when the bus left Active.
+  bool health_check(std::size_t target_bytes) noexcept;
   Status after_probe_state() const;
 
   ServoLink link_;
@@ -211,7 +221,13 @@ class DynamixelBus final : public ServoBus {
 
   dynamixel::StatusParser parser_;
   std::array<Reply, 3> replies_{};
-  std::array<std::uint8_t, 64> tx_{};
+  /// One write of the targets and the health check that may go with them:
+  /// a Sync Write of 4 bytes to 3 ids (address, length, 3 x (id + 4)) and
+  /// a Sync Read of 3 ids (address, length, 3 ids), at their longest.
+  static constexpr std::size_t kTxBytes =
+      dynamixel::max_instruction_bytes(4 + 3 * 5) + dynamixel::max_instruction_bytes(4 + 3);
+  static_assert(kTxBytes <= 64);
+  std::array<std::uint8_t, kTxBytes> tx_{};
   std::array<std::uint8_t, 64> rx_chunk_{};
   std::array<std::uint8_t, 32> sync_read_present_{};
   std::size_t sync_read_present_size_ = 0;
@@ -219,14 +235,14 @@ class DynamixelBus final : public ServoBus {
   std::size_t sync_read_hardware_size_ = 0;
   std::array<std::uint8_t, 32> sync_read_torque_{};
   std::size_t sync_read_torque_size_ = 0;
+  std::array<std::uint8_t, 32> sync_read_goal_{};
+  std::size_t sync_read_goal_size_ = 0;
   std::array<std::uint8_t, 32> torque_on_{};
   std::size_t torque_on_size_ = 0;
   std::array<std::uint8_t, 32> torque_off_{};
   std::size_t torque_off_size_ = 0;
   std::array<std::array<std::uint8_t, 16>, 3> read_hardware_{};
   std::size_t read_hardware_size_ = 0;
-
-  int writes_since_check_ = 0;
 };
 
 }  // namespace swingspin::drivers

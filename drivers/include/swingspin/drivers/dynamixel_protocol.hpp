@@ -52,6 +52,12 @@ inline constexpr std::uint8_t kBulkWrite = 0x93;
 
 /// Header, reserved byte, id and length: the bytes before INST.
 inline constexpr std::size_t kPrefixBytes = 7;
+/// The longest instruction packet with `params` parameter bytes: the
+/// prefix, INST, the parameters with the most stuffing they can need (one
+/// extra FD for every FF FF FD, which takes three bytes), and the CRC.
+[[nodiscard]] constexpr std::size_t max_instruction_bytes(std::size_t params) noexcept {
+  return kPrefixBytes + 1 + params + params / 3 + 2;
+}
 /// The shortest status packet (no parameters).
 inline constexpr std::size_t kMinStatusBytes = 11;
 /// Parameters of a Ping status: model number (2) and firmware version (1).
@@ -186,6 +192,8 @@ class StatusParser {
   [[nodiscard]] std::size_t buffered() const noexcept { return size_; }
   [[nodiscard]] std::uint64_t discarded_bytes() const noexcept { return discarded_; }
   [[nodiscard]] std::uint64_t rejected_packets() const noexcept { return rejected_; }
+  /// The rejected packets whose CRC did not match (line noise).
+  [[nodiscard]] std::uint64_t crc_rejected_packets() const noexcept { return crc_rejected_; }
   [[nodiscard]] std::uint64_t skipped_instructions() const noexcept { return skipped_; }
   [[nodiscard]] Rejection last_rejection() const noexcept { return last_rejection_; }
 
@@ -200,6 +208,7 @@ class StatusParser {
   std::array<std::uint8_t, kMaxLength> unstuffed_{};
   std::uint64_t discarded_ = 0;
   std::uint64_t rejected_ = 0;
+  std::uint64_t crc_rejected_ = 0;
   std::uint64_t skipped_ = 0;
   Rejection last_rejection_ = Rejection::none;
 };

@@ -51,6 +51,7 @@
 // timeouts of the link).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -134,13 +135,17 @@ class MaestroBus final : public ServoBus {
   [[nodiscard]] DeviceState state() const noexcept override { return link_.state(); }
   [[nodiscard]] DeviceFault fault() const noexcept override { return link_.fault(); }
 
+  // --- the seam's lifecycle face (setup-time, never from the tick) -------
+  /// Re-opens through the opener and probes; Inactive on success.
+  /// invalid_state while Active (deactivate first).
+  Status reconnect() override;
+  /// Fault -> probe -> Inactive. No effect (ok) when Inactive or Active;
+  /// invalid_state while Reconnecting (use reconnect()).
+  Status clear_fault() override;
+  /// "Maestro on PORT", the link's state, counts and last error.
+  [[nodiscard]] DeviceStatus status() const override;
+
   // --- beyond the seam ----------------------------------------------------
-  /// Setup-time, never from the tick: re-opens through the opener and
-  /// probes; Inactive on success. Refused while Active (deactivate first).
-  Status reconnect();
-  /// Setup-time: Fault -> probe -> Inactive. No effect (ok) when Inactive
-  /// or Active; an error while Reconnecting (use reconnect()).
-  Status clear_fault();
   /// Get Moving State (Mini Maestro): whether any channel is still ramping
   /// toward its target. nullopt on a Micro Maestro, when not
   /// Inactive/Active, or on a failed read. Real-time safe.
@@ -188,11 +193,11 @@ class MaestroBus final : public ServoBus {
   Attempt get_errors(std::uint16_t* bits, std::size_t prefix_bytes = 0,
                      bool* wrote = nullptr) noexcept;
   Attempt get_position(std::size_t joint, std::uint16_t* quarter_us) noexcept;
-  /// Get Errors while Active; false when the bus left Active. With
-  /// `target_bytes`, tx_ holds targets that go out in the same write, just
-  /// before Get Errors (one transfer: its reply confirms the Maestro took
-  /// them); they count in target_writes once written.
-  bool health_check(std::size_t target_bytes = 0) noexcept;
+  /// Get Errors while Active, after the `target_bytes` of targets in tx_
+  /// in the same write (one transfer: its reply confirms the Maestro took
+  /// them; they count in target_writes once written); false when the
+  /// targets did not go out or the bus left Active.
+  bool health_check(std::size_t target_bytes) noexcept;
   /// Acts on error bits seen while Inactive/Active; false when they
   /// latched a fault.
   bool handle_device_errors(std::uint16_t bits) noexcept;
@@ -214,7 +219,13 @@ class MaestroBus final : public ServoBus {
   std::uint8_t first_channel_ = 0;
   std::array<std::size_t, 3> slot_{};
 
-  std::array<std::uint8_t, 3 * maestro::kMaxPacketBytes> tx_{};
+  /// The targets of one write: three Set Target packets (channel, 2 bytes
+  /// of target) or one Set Multiple Targets of three (count, first
+  /// channel, 3 targets), whichever is longer; and a Get Errors after them.
+  static constexpr std::size_t kMaxTargetBytes =
+      std::max(3 * maestro::max_packet_bytes(3), maestro::max_packet_bytes(2 + 2 * 3));
+  static constexpr std::size_t kTxBytes = kMaxTargetBytes + maestro::max_packet_bytes(0);
+  std::array<std::uint8_t, kTxBytes> tx_{};
   std::array<std::uint8_t, 4> rx_{};
   std::array<std::uint8_t, maestro::kMaxPacketBytes> get_errors_{};
   std::size_t get_errors_size_ = 0;
@@ -223,7 +234,6 @@ class MaestroBus final : public ServoBus {
   std::array<std::uint8_t, 3 * maestro::kMaxPacketBytes> pulses_off_{};
   std::size_t pulses_off_size_ = 0;
 
-  int writes_since_check_ = 0;
   int line_error_checks_ = 0;
   std::uint16_t errors_at_open_ = 0;
   std::uint16_t last_errors_ = 0;

@@ -60,9 +60,17 @@ inline constexpr std::uint16_t kMax14Bit = 0x3FFF;
 inline constexpr std::uint8_t kChannels = 24;
 /// Acceleration limit range (4.b): 0..255, 0 = no limit.
 inline constexpr std::uint16_t kMaxAcceleration = 255;
-/// The longest packet: Pololu header (3) + count and first channel (2) +
-/// 24 targets (48) + CRC (1).
-inline constexpr std::size_t kMaxPacketBytes = 54;
+/// The longest encoding of a command with `data_bytes` data bytes after
+/// its command byte: the Pololu protocol's header (AA, device number,
+/// command) + the data + the CRC-7 byte (5.a, 5.d). The compact protocol
+/// is two bytes shorter.
+[[nodiscard]] constexpr std::size_t max_packet_bytes(std::size_t data_bytes) noexcept {
+  return 3 + data_bytes + 1;
+}
+/// The longest packet: Set Multiple Targets of all 24 channels (count and
+/// first channel, 24 targets of 2 bytes).
+inline constexpr std::size_t kMaxPacketBytes = max_packet_bytes(2 + 2 * 24);
+static_assert(kMaxPacketBytes == 54);
 
 /// Reply lengths (5.e).
 inline constexpr std::size_t kPositionReplyBytes = 2;
