@@ -1,9 +1,12 @@
 // BridgeBus (bridge.hpp): the host side of the firmware bridge's protocol
 // (firmware_bridge/PROTOCOL.md; the frame and message code is the shared
-// firmware_bridge/protocol/bridge_protocol.cpp).
+// firmware_bridge/protocol/bridge_protocol.cpp): opening the port, the
+// probe, the ServoBus seam, the Acks of the writes. The frame layer is
+// bridge_link.cpp, the IMU stream bridge_imu.cpp.
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <numbers>
+#include <cstdio>
 #include <utility>
 
 #include "swingspin/drivers/bridge.hpp"
@@ -16,15 +19,6 @@ namespace bp = swingspin::bridge;
 constexpr double kUnitsTolerance = 1e-9;  // check_rig's: a hair past the range end is the end
 constexpr double kAbsMinUs = bp::kAbsMinTicks / 2.0;
 constexpr double kAbsMaxUs = bp::kAbsMaxTicks / 2.0;
-/// The IMU time offset may grow by this fraction of elapsed time (a slow
-/// MCU crystal is within 50 ppm).
-constexpr double kOffsetLeak = 1e-4;
-/// The applied IMU time offset moves by at most this fraction of elapsed
-/// time towards its target.
-constexpr double kOffsetSlew = 1e-3;
-/// An offset this far from the applied one re-anchors it at once (the
-/// firmware restarted, or the stream paused).
-constexpr double kOffsetReanchorS = 0.5;
 /// Wire bytes of an Ack frame (COBS of 3 + 3 + 2 bytes, and a delimiter).
 constexpr std::size_t kAckWireBytes = 10;
 
@@ -77,7 +71,7 @@ Status check_rig_for_bridge(const RigDescription& rig, const BridgeOptions& o) {
     const ServoMapping& s = rig.joints[j].servo;
     const std::string who = "bridge: " + joint_label(rig, j);
     if (s.bus != BusKind::bridge_pwm) {
-      return Error{ErrorCode::out_of_range,
+      return Error{ErrorCode::usage,
                    who + ": servo.bus is " + std::string(to_string(s.bus)) + ", not bridge_pwm"};
     }
     if (s.channel < 0 || s.channel >= bp::kMaxChannels) {
@@ -86,8 +80,9 @@ Status check_rig_for_bridge(const RigDescription& rig, const BridgeOptions& o) {
     }
     for (std::size_t k = 0; k < j; ++k) {
       if (rig.joints[k].servo.channel == s.channel) {
-        return Error{ErrorCode::out_of_range, who + ": servo.channel " + std::to_string(s.channel) +
-                                                  " is also " + joint_label(rig, k) + "'s"};
+        return Error{ErrorCode::duplicate_name, who + ": servo.channel " +
+                                                    std::to_string(s.channel) + " is also " +
+                                                    joint_label(rig, k) + "'s"};
       }
     }
     if (!std::isfinite(s.min_units) || !std::isfinite(s.max_units) || s.min_units < kAbsMinUs ||
@@ -142,6 +137,13 @@ const char* failsafe_text(std::uint8_t reason) noexcept {
   return "an unknown reason";
 }
 
+/// Seconds for a message: "2.5".
+std::string format_seconds(double s) {
+  std::array<char, 32> buf{};
+  std::snprintf(buf.data(), buf.size(), "%g", s);
+  return buf.data();
+}
+
 }  // namespace
 
 // --- opening and probing -------------------------------------------------------
@@ -156,20 +158,12 @@ Result<std::unique_ptr<BridgeBus>> BridgeBus::open(const RigDescription& rig,
   if (auto s = check_rig_for_bridge(rig, options); !s) {
     return s.error();
   }
-  if (!stream) {
-    if (!opener) {
-      return Error{ErrorCode::io, "bridge: neither a stream nor an opener was given"};
-    }
-    auto opened = opener();
-    if (!opened) {
-      return opened.error();
-    }
-    stream = std::move(opened.value());
-    if (!stream) {
-      return Error{ErrorCode::io, "bridge: the opener returned no stream"};
-    }
+  auto opened = ServoLink::open_stream(std::move(stream), opener, "bridge");
+  if (!opened) {
+    return opened.error();
   }
-  std::unique_ptr<BridgeBus> bus(new BridgeBus(rig, std::move(stream), std::move(opener), options));
+  std::unique_ptr<BridgeBus> bus(
+      new BridgeBus(rig, std::move(opened).value(), std::move(opener), options));
   if (auto s = bus->probe(); !s) {
     return s.error();
   }
@@ -178,7 +172,12 @@ Result<std::unique_ptr<BridgeBus>> BridgeBus::open(const RigDescription& rig,
 
 BridgeBus::BridgeBus(const RigDescription& rig, std::unique_ptr<ByteStream> stream,
                      StreamOpener opener, const BridgeOptions& options)
-    : link_(std::move(stream), std::move(opener), options.link), options_(options) {
+    : link_(std::move(stream), std::move(opener), options.link),
+      options_(options),
+      frames_(link_, *this, counters_, options.clock, options.baud) {
+  // The input is a stream of frames (Status, IMU samples, Acks of earlier
+  // writes arrive unasked): read and parsed, never flushed between commands.
+  link_.set_flush_before_attempts(false);
   std::uint8_t lo = bp::kMaxChannels;
   std::uint8_t hi = 0;
   for (std::size_t j = 0; j < 3; ++j) {
@@ -193,16 +192,13 @@ BridgeBus::BridgeBus(const RigDescription& rig, std::unique_ptr<ByteStream> stre
   first_channel_ = lo;
   span_ = static_cast<std::uint8_t>(hi - lo + 1);
   // The release packet: OutputsOff.
+  std::array<std::uint8_t, bp::kMaxWire> off{};
   const std::size_t n =
-      bp::encode_frame(bp::msg::kOutputsOff, 0xFF, nullptr, 0, tx_.data(), tx_.size());
-  link_.set_release_packet(std::span(tx_.data(), n));
+      bp::encode_frame(bp::msg::kOutputsOff, 0xFF, nullptr, 0, off.data(), off.size());
+  link_.set_release_packet(std::span(off.data(), n));
 }
 
 BridgeBus::~BridgeBus() = default;
-
-double BridgeBus::now_s() const noexcept {
-  return options_.clock != nullptr ? options_.clock->now_s() : ServoLink::now_s();
-}
 
 double BridgeBus::deadline_s(std::size_t request_bytes, std::size_t reply_bytes) const noexcept {
   return options_.link.reply_timeout_s +
@@ -210,68 +206,142 @@ double BridgeBus::deadline_s(std::size_t request_bytes, std::size_t reply_bytes)
 }
 
 Status BridgeBus::probe_error(ErrorCode code, const std::string& message) {
+  in_handshake_ = false;
+  awaiting_hello_ = false;
   link_.set_error(message);
   return Error{code, message};
 }
 
-Status BridgeBus::probe() {
-  const std::string where = "firmware bridge on " + link_.name();
-  const std::string attempts = std::to_string(options_.link.retries + 1) + " attempts";
-  pending_count_ = 0;
-  rx_.reset();
-
-  // A lone delimiter ends whatever partial frame the line holds.
-  const std::uint8_t delimiter = bp::kDelimiter;
-  if (const Attempt a = link_.write(std::span(&delimiter, 1), deadline_s(1, 0)); a != Attempt::ok) {
-    return probe_error(error_code_of(a), where + ": cannot write (" + describe(a) + ")");
+Status BridgeBus::handshake(const std::string& where) {
+  // Step 1: what the OS held from before the open is old output.
+  if (!frames_.discard_input()) {
+    return probe_error(ErrorCode::io, where + ": the link was lost");
   }
-
-  // Hello: who is there. Asked again every reply deadline, at least
-  // 1 + retries times and until boot_wait_s has passed (an Arduino resets
-  // when its port opens, and its bootloader runs first).
-  Attempt a = Attempt::timeout;
-  have_hello_ = false;
+  const ServoLinkCounters before = link_.counters();
+  in_handshake_ = true;
+  const int per_transaction = options_.link.retries + 1;
+  const int min_rounds = options_.link.failure_threshold;
   const double boot_until = now_s() + options_.boot_wait_s;
-  for (int i = 0; a != Attempt::ok; ++i) {
-    if (i > options_.link.retries && now_s() >= boot_until) {
+  Attempt a = Attempt::timeout;
+  std::string last_step = "Hello";
+  // Rounds of steps 2-4, until boot_wait_s has passed and at least
+  // failure_threshold rounds were made; each round bounded by its own
+  // attempts, so a clock that never moves cannot make this spin.
+  const int max_rounds =
+      min_rounds +
+      static_cast<int>(std::ceil(options_.boot_wait_s / (per_transaction * deadline_s(7, 20)))) + 1;
+  for (int round = 0; round < max_rounds; ++round) {
+    if (round >= min_rounds && now_s() >= boot_until) {
       break;
     }
-    std::uint8_t seq = 0;
-    a = send(bp::msg::kHelloRequest, nullptr, 0, &seq);
-    if (a == Attempt::ok) {
-      a = wait_for(bp::msg::kHello, 0, deadline_s(7, 20));
+    // Step 2: a lone delimiter ends whatever partial frame the board holds.
+    if (a = frames_.send_delimiter(options_.link.reply_timeout_s); a == Attempt::link_lost) {
+      break;
+    }
+    // Step 3: Hello, asked again every reply deadline; frames before it
+    // are read and not acted on.
+    awaiting_hello_ = true;
+    a = Attempt::timeout;
+    for (int i = 0; i < per_transaction && a != Attempt::ok; ++i) {
+      if (i > 0) {
+        ++link_.counters().retries;
+      }
+      ++link_.counters().transactions;
+      std::uint8_t seq = 0;
+      a = send(bp::msg::kHelloRequest, nullptr, 0, &seq);
+      if (a == Attempt::ok) {
+        a = wait_for(bp::msg::kHello, 0, 0, deadline_s(7, 20));
+      }
+      if (a == Attempt::timeout) {
+        ++link_.counters().timeouts;
+      }
+      if (a == Attempt::link_lost) {
+        break;
+      }
     }
     if (a == Attempt::link_lost) {
       break;
     }
+    if (a != Attempt::ok) {
+      last_step = "Hello";
+      continue;
+    }
+    awaiting_hello_ = false;
+    // Step 4: the board answers now (its Ack carries our type and seq).
+    std::uint8_t result = 0;
+    a = Attempt::timeout;
+    for (int i = 0; i < per_transaction && a != Attempt::ok; ++i) {
+      if (i > 0) {
+        ++link_.counters().retries;
+      }
+      ++link_.counters().transactions;
+      std::uint8_t seq = 0;
+      a = send(bp::msg::kOutputsOff, nullptr, 0, &seq);
+      if (a == Attempt::ok) {
+        a = wait_for(bp::msg::kAck, bp::msg::kOutputsOff, seq, deadline_s(8, 10));
+      }
+      if (a == Attempt::timeout) {
+        ++link_.counters().timeouts;
+      }
+      if (a == Attempt::link_lost) {
+        break;
+      }
+    }
+    if (a == Attempt::ok) {
+      result = got_ack_.result;
+      in_handshake_ = false;
+      if (result != bp::result::kOk) {
+        return probe_error(ErrorCode::device,
+                           where + ": OutputsOff failed (" + result_text(result) + ")");
+      }
+      link_.note_success();
+      return {};
+    }
+    if (a == Attempt::link_lost) {
+      break;
+    }
+    last_step = "OutputsOff after its Hello";
+    ++link_.counters().failed_transactions;
   }
-  if (a != Attempt::ok) {
-    return probe_error(error_code_of(a),
-                       where + " did not answer Hello (" + describe(a) + ", " + attempts +
-                           "): check the port, the baud rate (" + std::to_string(options_.baud) +
-                           ") and that the board runs the swingspin bridge firmware");
+  in_handshake_ = false;
+  awaiting_hello_ = false;
+  if (a == Attempt::link_lost) {
+    return probe_error(ErrorCode::io, where + ": the link was lost during the Hello handshake");
+  }
+  ++link_.counters().failed_transactions;
+  return probe_error(error_code_of(a),
+                     where + " did not answer " + last_step + " (" + describe(a) + ", for " +
+                         format_seconds(options_.boot_wait_s) + " s and at least " +
+                         std::to_string(per_transaction * min_rounds) +
+                         " attempts): check the port, the baud rate (" +
+                         std::to_string(options_.baud) +
+                         ") and that the board runs the swingspin bridge firmware" +
+                         link_.line_noise_note(before));
+}
+
+Status BridgeBus::probe() {
+  const std::string where = "firmware bridge on " + link_.name();
+  pending_count_ = 0;
+  status_.reset();
+  if (auto s = handshake(where); !s) {
+    return s;
   }
   if (hello_.protocol_version != bp::kProtocolVersion) {
-    return probe_error(ErrorCode::device,
+    return probe_error(ErrorCode::device_config,
                        where + " speaks protocol version " +
                            std::to_string(hello_.protocol_version) + ", this host version " +
                            std::to_string(bp::kProtocolVersion) + ": update one of them");
   }
   const auto needed = static_cast<std::uint8_t>(first_channel_ + span_);
   if (hello_.channels < needed) {
-    return probe_error(ErrorCode::device, where + " has " + std::to_string(hello_.channels) +
-                                              " servo channels; the rig uses channel " +
-                                              std::to_string(needed - 1));
+    return probe_error(ErrorCode::device_config, where + " has " + std::to_string(hello_.channels) +
+                                                     " servo channels; the rig uses channel " +
+                                                     std::to_string(needed - 1));
   }
 
-  // No inherited pulses; our settings; the rig's limits.
+  // Our settings; the rig's limits.
   std::uint8_t result = 0;
-  if (a = command(bp::msg::kOutputsOff, nullptr, 0, &result);
-      a != Attempt::ok || result != bp::result::kOk) {
-    return probe_error(a == Attempt::ok ? ErrorCode::device : error_code_of(a),
-                       where + ": OutputsOff failed (" +
-                           (a == Attempt::ok ? result_text(result) : describe(a)) + ")");
-  }
+  Attempt a = Attempt::ok;
   const std::uint8_t n = bp::pack_config(options_.firmware, payload_.data());
   if (a = command(bp::msg::kSetConfig, payload_.data(), n, &result);
       a != Attempt::ok || result != bp::result::kOk) {
@@ -298,17 +368,7 @@ Status BridgeBus::probe() {
 
   // What the firmware has latched.
   status_.reset();
-  for (int i = 0; i <= options_.link.retries && !status_; ++i) {
-    std::uint8_t seq = 0;
-    a = send(bp::msg::kGetStatus, nullptr, 0, &seq);
-    if (a == Attempt::ok) {
-      a = wait_for(bp::msg::kStatus, 0, deadline_s(7, 50));
-    }
-    if (a == Attempt::link_lost) {
-      break;
-    }
-  }
-  if (!status_) {
+  if (a = request(bp::msg::kGetStatus, bp::msg::kStatus, 50); a != Attempt::ok || !status_) {
     return probe_error(error_code_of(a), where + " did not answer GetStatus (" + describe(a) + ")");
   }
   std::string note;
@@ -319,7 +379,8 @@ Status BridgeBus::probe() {
       const std::uint8_t c = bp::pack_clear(bp::clear::kFailsafe, payload_.data());
       if (a = command(bp::msg::kClear, payload_.data(), c, &result);
           a != Attempt::ok || result != bp::result::kOk) {
-        return probe_error(error_code_of(a), where + ": clearing its failsafe failed");
+        return probe_error(a == Attempt::ok ? ErrorCode::device : error_code_of(a),
+                           where + ": clearing its failsafe failed");
       }
       note += " and was cleared";
     } else {
@@ -340,139 +401,55 @@ Status BridgeBus::probe() {
 
 Attempt BridgeBus::send(std::uint8_t type, const std::uint8_t* payload, std::size_t len,
                         std::uint8_t* seq) noexcept {
-  *seq = seq_;
-  const std::size_t n = bp::encode_frame(type, seq_, payload, len, tx_.data(), tx_.size());
-  seq_ = static_cast<std::uint8_t>(seq_ + 1U);
-  if (n == 0) {
-    return Attempt::bad_reply;  // unreachable: payloads are packed by this file
-  }
-  const Attempt a = link_.write(std::span(tx_.data(), n), deadline_s(n, 0));
-  if (a == Attempt::link_lost) {
-    link_.lose_link();
-  }
-  return a;
+  return frames_.send(type, payload, len, seq, options_.link.reply_timeout_s);
 }
 
 Attempt BridgeBus::command(std::uint8_t type, const std::uint8_t* payload, std::size_t len,
                            std::uint8_t* result) noexcept {
-  ServoLinkCounters& c = link_.counters();
-  ++c.transactions;
-  Attempt a = Attempt::timeout;
-  for (int i = 0; i <= options_.link.retries; ++i) {
-    if (i > 0) {
-      ++c.retries;
-    }
+  const Attempt a = link_.transact([&]() noexcept {
     std::uint8_t seq = 0;
-    a = send(type, payload, len, &seq);
-    if (a == Attempt::ok) {
-      a = wait_for(bp::msg::kAck, seq, deadline_s(len + 8, kAckWireBytes));
+    const Attempt s = send(type, payload, len, &seq);
+    if (s != Attempt::ok) {
+      return s;
     }
-    switch (a) {
-      case Attempt::ok:
-        *result = got_ack_.result;
-        link_.note_success();
-        return a;
-      case Attempt::link_lost:
-        link_.lose_link();
-        return a;
-      case Attempt::timeout:
-        ++c.timeouts;
-        break;
-      case Attempt::bad_reply:
-        ++c.bad_replies;
-        break;
-      case Attempt::io_error:
-        ++c.io_errors;
-        break;
-      case Attempt::rejected:
-        return a;
-    }
+    return wait_for(bp::msg::kAck, type, seq, deadline_s(len + 8, kAckWireBytes));
+  });
+  if (a == Attempt::ok) {
+    *result = got_ack_.result;
   }
-  ++c.failed_transactions;
-  link_.note_failure(DeviceFault::timeout);
   return a;
 }
 
-Attempt BridgeBus::wait_for(std::uint8_t type, std::uint8_t ack_seq, double timeout_s) noexcept {
+Attempt BridgeBus::request(std::uint8_t type, std::uint8_t reply_type,
+                           std::size_t reply_bytes) noexcept {
+  return link_.transact([&]() noexcept {
+    std::uint8_t seq = 0;
+    const Attempt s = send(type, nullptr, 0, &seq);
+    if (s != Attempt::ok) {
+      return s;
+    }
+    return wait_for(reply_type, 0, 0, deadline_s(7, reply_bytes));
+  });
+}
+
+Attempt BridgeBus::wait_for(std::uint8_t type, std::uint8_t ack_type, std::uint8_t ack_seq,
+                            double timeout_s) noexcept {
   want_type_ = type;
+  want_ack_type_ = ack_type;
   want_seq_ = ack_seq;
   got_ = false;
-  const double end = now_s() + timeout_s;
-  for (;;) {
-    if (!drain()) {
-      want_type_ = 0;
-      return Attempt::link_lost;
-    }
-    if (got_) {
-      want_type_ = 0;
-      return Attempt::ok;
-    }
-    const double remaining = end - now_s();
-    if (!(remaining > 0.0)) {
-      want_type_ = 0;
-      return Attempt::timeout;
-    }
-    std::uint8_t b = 0;
-    const IoResult r = link_.stream().read(std::span(&b, 1), remaining);
-    if (r.status == IoStatus::link_lost) {
-      want_type_ = 0;
-      return Attempt::link_lost;
-    }
-    if (r.status == IoStatus::error) {
-      want_type_ = 0;
-      return Attempt::io_error;
-    }
-    if (r.status == IoStatus::timeout && r.bytes == 0) {
-      want_type_ = 0;
-      return Attempt::timeout;  // the stream waited the remaining time
-    }
-    if (r.bytes == 1) {
-      const bp::RxEvent e = rx_.push(b, &frame_);
-      if (e == bp::RxEvent::frame) {
-        handle(frame_);
-      } else if (e != bp::RxEvent::none) {
-        ++counters_.frames_dropped;
-      }
-    }
-  }
+  const Attempt a = frames_.wait_until(got_, timeout_s);
+  want_type_ = 0;
+  return a;
 }
 
-bool BridgeBus::drain() noexcept {
-  if (!link_.has_stream()) {
-    return false;
+void BridgeBus::on_frame(const bp::Frame& f) noexcept {
+  if (awaiting_hello_ && f.type != bp::msg::kHello) {
+    // Before the Hello at open: old output (Status, samples, an earlier
+    // host's Acks), read and not acted on.
+    ++counters_.frames_before_hello;
+    return;
   }
-  ByteStream& s = link_.stream();
-  for (;;) {
-    const int waiting = s.input_waiting();
-    if (waiting < 0) {
-      link_.lose_link();
-      return false;
-    }
-    if (waiting == 0) {
-      return true;
-    }
-    const std::size_t n = std::min(in_.size(), static_cast<std::size_t>(waiting));
-    const IoResult r = s.read(std::span(in_.data(), n), 0.0);
-    if (r.status == IoStatus::link_lost) {
-      link_.lose_link();
-      return false;
-    }
-    for (std::size_t i = 0; i < r.bytes; ++i) {
-      const bp::RxEvent e = rx_.push(in_[i], &frame_);
-      if (e == bp::RxEvent::frame) {
-        handle(frame_);
-      } else if (e != bp::RxEvent::none) {
-        ++counters_.frames_dropped;
-      }
-    }
-    if (r.bytes < n) {
-      return true;
-    }
-  }
-}
-
-void BridgeBus::handle(const bp::Frame& f) noexcept {
-  ++counters_.frames_received;
   switch (f.type) {
     case bp::msg::kAck: {
       bp::Ack a{};
@@ -495,7 +472,7 @@ void BridgeBus::handle(const bp::Frame& f) noexcept {
     case bp::msg::kImuSample: {
       bp::ImuSample s{};
       if (bp::parse_imu_sample(f, &s)) {
-        handle_imu(s);
+        imu_stream_.push(s, now_s(), hello_, counters_);
       } else {
         ++counters_.frames_dropped;
       }
@@ -503,24 +480,10 @@ void BridgeBus::handle(const bp::Frame& f) noexcept {
     }
     case bp::msg::kHello: {
       bp::Hello h{};
-      if (!bp::parse_hello(f, &h)) {
+      if (bp::parse_hello(f, &h)) {
+        handle_hello(h);
+      } else {
         ++counters_.frames_dropped;
-        break;
-      }
-      hello_ = h;
-      have_hello_ = true;
-      if (want_type_ == bp::msg::kHello) {
-        got_ = true;
-        break;
-      }
-      // Unasked: the firmware restarted (power, reset button, watchdog).
-      ++counters_.firmware_resets_seen;
-      imu_have_index_ = false;
-      imu_have_time_ = false;
-      if (link_.state() == DeviceState::active || link_.state() == DeviceState::inactive) {
-        link_.set_error("firmware bridge on %s restarted (reset cause 0x%02X): probe again",
-                        link_.name().c_str(), h.reset_cause);
-        link_.enter_fault(DeviceFault::device_error);
       }
       break;
     }
@@ -530,8 +493,29 @@ void BridgeBus::handle(const bp::Frame& f) noexcept {
   }
 }
 
+void BridgeBus::handle_hello(const bp::Hello& h) noexcept {
+  hello_ = h;
+  if (want_type_ == bp::msg::kHello) {
+    got_ = true;
+    awaiting_hello_ = false;
+    imu_stream_.restart();
+    return;
+  }
+  if (in_handshake_) {
+    return;  // the answer to an earlier request of the handshake
+  }
+  // Unasked: the firmware restarted (power, reset button, watchdog).
+  ++counters_.firmware_resets_seen;
+  imu_stream_.restart();
+  if (link_.state() == DeviceState::active || link_.state() == DeviceState::inactive) {
+    link_.set_error("firmware bridge on %s restarted (reset cause 0x%02X): probe again",
+                    link_.name().c_str(), h.reset_cause);
+    link_.enter_fault(DeviceFault::device_error);
+  }
+}
+
 void BridgeBus::handle_ack(const bp::Ack& a) noexcept {
-  if (want_type_ == bp::msg::kAck && a.seq == want_seq_) {
+  if (want_type_ == bp::msg::kAck && a.seq == want_seq_ && a.type == want_ack_type_) {
     got_ = true;
     got_ack_ = a;
     return;
@@ -540,7 +524,7 @@ void BridgeBus::handle_ack(const bp::Ack& a) noexcept {
   // (whose predecessors were lost: their frames never reached the firmware).
   for (std::size_t k = 0; k < pending_count_; ++k) {
     const Pending& p = pending_[(pending_head_ + k) % kMaxPending];
-    if (p.seq != a.seq) {
+    if (p.seq != a.seq || a.type != bp::msg::kSetPulses) {
       continue;
     }
     link_.counters().failed_transactions += k;  // lost on the way
@@ -584,63 +568,6 @@ void BridgeBus::handle_status(const bp::Status& s) noexcept {
                     link_.name().c_str());
     link_.enter_fault(DeviceFault::device_error);
   }
-}
-
-void BridgeBus::handle_imu(const bp::ImuSample& s) noexcept {
-  ++counters_.imu_samples;
-  if (imu_have_index_) {
-    const auto gap = static_cast<std::uint16_t>(s.index - imu_last_index_ - 1U);
-    counters_.imu_samples_lost += gap;
-  }
-  imu_have_index_ = true;
-  imu_last_index_ = s.index;
-  std::uint32_t mcu_step_us = 0;
-  if (imu_have_time_) {
-    mcu_step_us = static_cast<std::uint32_t>(s.t_us - imu_last_us_);
-    imu_mcu_us_ += mcu_step_us;
-  } else {
-    imu_mcu_us_ = s.t_us;
-  }
-  // MCU time -> host time (see BridgeImu in bridge.hpp): the target offset
-  // is the least (arrival - MCU time) seen, leaking upwards by kOffsetLeak;
-  // the applied offset slews towards it by at most kOffsetSlew of the MCU
-  // time passed, so sample spacing stays the MCU's within 0.1%.
-  const double now = now_s();
-  const double mcu_s = static_cast<double>(imu_mcu_us_) * 1e-6;
-  const double candidate = now - mcu_s;
-  if (!imu_have_time_ || std::abs(candidate - imu_offset_s_) > kOffsetReanchorS) {
-    imu_offset_target_s_ = candidate;  // first sample, or a restart or long gap
-    imu_offset_s_ = candidate;
-  } else {
-    const double dt = std::max(0.0, now - imu_offset_at_s_);
-    imu_offset_target_s_ = std::min(imu_offset_target_s_ + kOffsetLeak * dt, candidate);
-    const double step = kOffsetSlew * static_cast<double>(mcu_step_us) * 1e-6;
-    imu_offset_s_ += std::clamp(imu_offset_target_s_ - imu_offset_s_, -step, step);
-  }
-  imu_offset_at_s_ = now;
-  imu_have_time_ = true;
-  imu_last_us_ = s.t_us;
-
-  const double per_g = hello_.accel_lsb_per_g != 0 ? hello_.accel_lsb_per_g : bp::kAccelLsbPerG;
-  const double per_dps =
-      (hello_.gyro_lsb_per_dps_x10 != 0 ? hello_.gyro_lsb_per_dps_x10 : bp::kGyroLsbPerDpsX10) /
-      10.0;
-  constexpr double kG0 = 9.80665;
-  constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-  RawImuSample out;
-  out.t_s = mcu_s + imu_offset_s_;
-  for (int i = 0; i < 3; ++i) {
-    const auto iu = static_cast<std::size_t>(i);
-    out.accel_mps2[i] = static_cast<double>(s.accel[iu]) / per_g * kG0;
-    out.gyro_rad_s[i] = static_cast<double>(s.gyro[iu]) / per_dps * kRadPerDeg;
-  }
-  if (imu_count_ == kImuQueue) {
-    imu_head_ = (imu_head_ + 1) % kImuQueue;  // drop the oldest
-    --imu_count_;
-    ++counters_.imu_queue_overflows;
-  }
-  imu_queue_[(imu_head_ + imu_count_) % kImuQueue] = out;
-  ++imu_count_;
 }
 
 void BridgeBus::expire_pending() noexcept {
@@ -799,7 +726,7 @@ std::optional<ServoBus::Units> BridgeBus::read_positions() noexcept {
 }
 
 bool BridgeBus::poll() noexcept {
-  if (link_.state() == DeviceState::reconnecting || !drain()) {
+  if (link_.state() == DeviceState::reconnecting || !frames_.drain()) {
     return false;
   }
   expire_pending();
@@ -833,34 +760,21 @@ bool BridgeBus::estop() noexcept {
 // --- setup-time recovery -------------------------------------------------------
 
 Status BridgeBus::reconnect() {
-  if (link_.state() == DeviceState::active) {
-    return Error{ErrorCode::out_of_range, "bridge: reconnect() while Active: deactivate first"};
-  }
-  if (auto s = link_.reopen(); !s) {
-    link_.set_error(s.error().message);
-    return s;
-  }
-  ++link_.counters().reconnects;
-  return probe();
+  return link_.reconnect("firmware bridge on", [this] { return probe(); });
 }
 
 Status BridgeBus::clear_fault() {
-  switch (link_.state()) {
-    case DeviceState::inactive:
-    case DeviceState::active:
-      return {};
-    case DeviceState::reconnecting:
-      return Error{ErrorCode::io, "bridge: the link is lost: reconnect() instead"};
-    case DeviceState::fault:
-    case DeviceState::unconfigured:
-      break;
-  }
-  return probe();
+  return link_.clear_fault("firmware bridge on", [this] { return probe(); });
+}
+
+DeviceStatus BridgeBus::status() const {
+  return link_.status("the firmware bridge on " + link_.name());
 }
 
 Status BridgeBus::clear_estop() {
   if (link_.state() == DeviceState::reconnecting) {
-    return Error{ErrorCode::io, "bridge: the link is lost: reconnect() first"};
+    return Error{ErrorCode::invalid_state,
+                 "firmware bridge on " + link_.name() + ": the link is lost: reconnect() first"};
   }
   std::uint8_t result = 0;
   const std::uint8_t n = bp::pack_clear(bp::clear::kEstop, payload_.data());
@@ -871,41 +785,6 @@ Status BridgeBus::clear_estop() {
                            (a == Attempt::ok ? result_text(result) : describe(a)) + ")");
   }
   return probe();
-}
-
-// --- BridgeImu -----------------------------------------------------------------
-
-std::optional<RawImuSample> BridgeImu::next() noexcept {
-  static_cast<void>(bus_.poll());
-  if (bus_.imu_count_ == 0) {
-    return std::nullopt;
-  }
-  const RawImuSample s = bus_.imu_queue_[bus_.imu_head_];
-  bus_.imu_head_ = (bus_.imu_head_ + 1) % BridgeBus::kImuQueue;
-  --bus_.imu_count_;
-  return s;
-}
-
-std::optional<RawImuSample> BridgeImu::read() noexcept {
-  static_cast<void>(bus_.poll());
-  if (bus_.imu_count_ == 0) {
-    return std::nullopt;
-  }
-  const std::size_t newest = (bus_.imu_head_ + bus_.imu_count_ - 1) % BridgeBus::kImuQueue;
-  const RawImuSample s = bus_.imu_queue_[newest];
-  bus_.imu_count_ = 0;
-  return s;
-}
-
-std::optional<std::uint8_t> BridgeImu::state() const noexcept {
-  if (!bus_.status_) {
-    return std::nullopt;
-  }
-  return bus_.status_->imu_state;
-}
-
-std::size_t BridgeImu::available() const noexcept {
-  return bus_.imu_count_;
 }
 
 }  // namespace swingspin::drivers

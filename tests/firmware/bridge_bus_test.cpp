@@ -6,6 +6,7 @@
 // allocate nothing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -121,7 +122,169 @@ TEST(BridgeBus, OpenWithoutAnAnswerIsATimeoutNamingThePort) {
   EXPECT_EQ(bus.error().code, ErrorCode::timeout);
   EXPECT_NE(bus.error().message.find("memory"), std::string::npos);
   EXPECT_NE(bus.error().message.find("Hello"), std::string::npos);
-  EXPECT_EQ(w.fake.of_type(bp::msg::kHelloRequest).size(), 3U);  // 1 + 2 retries
+  // The budget of a start: (1 + 2 retries) x failure_threshold 3.
+  EXPECT_EQ(w.fake.of_type(bp::msg::kHelloRequest).size(), 9U);
+  EXPECT_NE(bus.error().message.find("at least 9 attempts"), std::string::npos)
+      << bus.error().message;
+}
+
+// --- opening the port: the host procedure of bridge.hpp ----------------------
+
+/// Wire bytes of frames a board sent before this host opened its port:
+/// a Hello of an earlier start, a Status with the failsafe latched, an IMU
+/// sample, and an Ack that would match the first commands of a new host.
+Bytes old_output(FakeBridge& fake) {
+  Bytes out;
+  std::uint8_t p[bp::kMaxPayload];
+  bp::Hello h = fake.hello;
+  h.reset_cause = bp::reset_cause::kWatchdog;
+  std::uint8_t n = bp::pack_hello(h, p);
+  Bytes f = frame_bytes(bp::msg::kHello, 0, Bytes(p, p + n));
+  out.insert(out.end(), f.begin(), f.end());
+  bp::Status st{};
+  st.flags = bp::flag::kFailsafeActive | bp::flag::kEstopLatched;
+  st.failsafe_reason = bp::failsafe::kHeartbeatTimeout;
+  n = bp::pack_status(st, p);
+  f = frame_bytes(bp::msg::kStatus, 1, Bytes(p, p + n));
+  out.insert(out.end(), f.begin(), f.end());
+  bp::ImuSample imu{};
+  imu.t_us = 5000;
+  imu.index = 7;
+  n = bp::pack_imu_sample(imu, p);
+  f = frame_bytes(bp::msg::kImuSample, 2, Bytes(p, p + n));
+  out.insert(out.end(), f.begin(), f.end());
+  for (std::uint8_t seq = 0; seq < 4; ++seq) {
+    const bp::Ack a{bp::msg::kOutputsOff, seq, bp::result::kOk};
+    n = bp::pack_ack(a, p);
+    f = frame_bytes(bp::msg::kAck, static_cast<std::uint8_t>(3 + seq), Bytes(p, p + n));
+    out.insert(out.end(), f.begin(), f.end());
+  }
+  out.push_back(0x42);  // and half a frame
+  out.push_back(0x17);
+  return out;
+}
+
+std::unique_ptr<BridgeBus> open_on(std::unique_ptr<BootingStream> s, ManualClock& clock,
+                                   double boot_wait_s = 2.5) {
+  BridgeOptions o = options_on(clock);
+  o.boot_wait_s = boot_wait_s;
+  auto bus = BridgeBus::open(bridge_rig(), std::move(s), {}, o);
+  if (!bus) {
+    ADD_FAILURE() << bus.error().message;
+    return nullptr;
+  }
+  return std::move(bus).value();
+}
+
+TEST(BridgeOpen, TheOutputWaitingAtOpenIsDroppedUnread) {
+  FakeBridge fake;
+  ManualClock clock;
+  auto stream = std::make_unique<BootingStream>(fake, clock);
+  const Bytes old = old_output(fake);
+  stream->preload(old);
+  BootingStream* s = stream.get();
+  auto bus = open_on(std::move(stream), clock);
+  ASSERT_NE(bus, nullptr);
+  EXPECT_GE(s->flushes, 1);
+  EXPECT_GE(bus->counters().discarded_bytes, old.size());
+  // Nothing of it was taken for the board's: not its Hello (the reset
+  // cause is the running board's), not its latches, not its samples.
+  EXPECT_EQ(bus->reset_cause(), bp::reset_cause::kPowerOn);
+  EXPECT_TRUE(bus->last_error().empty()) << bus->last_error();
+  EXPECT_EQ(bus->imu().available(), 0U);
+  EXPECT_EQ(bus->bridge_counters().firmware_resets_seen, 0U);
+  EXPECT_EQ(fake.of_type(bp::msg::kClear).size(), 0U);  // no latched failsafe to clear
+  EXPECT_TRUE(bus->activate({1500.0, 1500.0, 1500.0})) << bus->last_error();
+}
+
+TEST(BridgeOpen, AnythingBeforeTheFirstHelloIsIgnored) {
+  // The board had output queued that reaches the host after its flush and
+  // before the answer to its HelloRequest (a running board's transmit
+  // buffer): a Status with latches, a sample, and Acks whose sequence
+  // numbers the new host is about to use. All of it is read and not acted
+  // on; the handshake's OutputsOff is matched by its own Ack.
+  FakeBridge fake;
+  const Bytes old = old_output(fake);
+  const auto end_of_old_hello = std::find(old.begin(), old.end(), std::uint8_t{0});
+  fake.before_hello.assign(end_of_old_hello + 1, old.end() - 2);  // whole frames, no Hello
+  ManualClock clock;
+  auto bus = open_on(std::make_unique<BootingStream>(fake, clock), clock);
+  ASSERT_NE(bus, nullptr);
+  EXPECT_EQ(bus->bridge_counters().frames_before_hello, 6U);  // Status, sample, 4 Acks
+  EXPECT_EQ(bus->imu().available(), 0U);
+  EXPECT_EQ(bus->bridge_counters().acks_late, 0U);
+  ASSERT_TRUE(bus->last_status().has_value());
+  EXPECT_EQ(bus->last_status()->flags & bp::flag::kFailsafeActive, 0);
+  EXPECT_TRUE(bus->last_error().empty()) << bus->last_error();
+  EXPECT_TRUE(bus->activate({1500.0, 1500.0, 1500.0})) << bus->last_error();
+}
+
+TEST(BridgeOpen, AResetOnOpenIsWaitedOutAndTheFirmwaresStartHelloAccepted) {
+  FakeBridge fake;
+  ManualClock clock;
+  auto stream = std::make_unique<BootingStream>(fake, clock);
+  const double t0 = clock.t;
+  stream->boot_at_s = t0 + 1.5;  // an Uno's bootloader
+  BootingStream* s = stream.get();
+  auto bus = open_on(std::move(stream), clock);
+  ASSERT_NE(bus, nullptr);
+  EXPECT_GT(s->lost_bytes, 0U) << "requests went to the bootloader";
+  EXPECT_GE(clock.t, t0 + 1.5);
+  EXPECT_LT(clock.t, t0 + 2.5) << "done once the board answered, within boot_wait_s";
+  EXPECT_EQ(bus->reset_cause(), bp::reset_cause::kExternal);  // the start that came
+  EXPECT_EQ(bus->state(), DeviceState::inactive);
+  EXPECT_EQ(bus->bridge_counters().firmware_resets_seen, 0U);
+  // Whatever answers to the repeated requests were still on their way
+  // came before the handshake's Ack: a Hello from now on is a restart.
+  EXPECT_TRUE(bus->poll());
+  EXPECT_EQ(bus->state(), DeviceState::inactive);
+  EXPECT_TRUE(bus->activate({1500.0, 1500.0, 1500.0})) << bus->last_error();
+  fake.restart(bp::reset_cause::kWatchdog);
+  s->preload(fake.hello_frame());
+  EXPECT_TRUE(bus->poll());
+  EXPECT_EQ(bus->state(), DeviceState::fault);
+  EXPECT_EQ(bus->bridge_counters().firmware_resets_seen, 1U);
+}
+
+TEST(BridgeOpen, AnOldHelloInFlightIsNotTakenForABoardThatIsStillBooting) {
+  // A Hello the board sent before its port was opened reaches the host
+  // just after its flush, while the reset the open caused keeps the board
+  // in its bootloader: the handshake's OutputsOff finds nobody, and the
+  // host waits for the Hello of the start that comes.
+  FakeBridge fake;
+  ManualClock clock;
+  auto stream = std::make_unique<BootingStream>(fake, clock);
+  bp::Hello old = fake.hello;
+  old.reset_cause = bp::reset_cause::kWatchdog;
+  std::uint8_t p[bp::kMaxPayload];
+  const std::uint8_t n = bp::pack_hello(old, p);
+  stream->in_flight = frame_bytes(bp::msg::kHello, 0, Bytes(p, p + n));
+  stream->boot_at_s = clock.t + 1.0;
+  auto bus = open_on(std::move(stream), clock);
+  ASSERT_NE(bus, nullptr);
+  EXPECT_EQ(bus->reset_cause(), bp::reset_cause::kExternal);
+  EXPECT_EQ(bus->state(), DeviceState::inactive);
+  EXPECT_GE(fake.of_type(bp::msg::kOutputsOff).size(), 1U);
+  EXPECT_TRUE(bus->activate({1500.0, 1500.0, 1500.0})) << bus->last_error();
+}
+
+TEST(BridgeOpen, ABoardThatDoesNotStartWithinBootWaitIsATimeoutSayingHowLongItWaited) {
+  FakeBridge fake;
+  ManualClock clock;
+  auto stream = std::make_unique<BootingStream>(fake, clock);
+  const double t0 = clock.t;
+  stream->boot_at_s = t0 + 5.0;
+  BridgeOptions o = options_on(clock);
+  o.boot_wait_s = 2.5;
+  auto bus = BridgeBus::open(bridge_rig(), std::move(stream), {}, o);
+  ASSERT_FALSE(bus);
+  EXPECT_EQ(bus.error().code, ErrorCode::timeout);
+  EXPECT_NE(bus.error().message.find("did not answer Hello"), std::string::npos)
+      << bus.error().message;
+  EXPECT_NE(bus.error().message.find("for 2.5 s"), std::string::npos) << bus.error().message;
+  // Bounded: it gave up after boot_wait_s, plus at most one round's waits.
+  EXPECT_GE(clock.t, t0 + 2.5);
+  EXPECT_LT(clock.t, t0 + 2.5 + 0.5);
 }
 
 TEST(BridgeBus, OpenRefusesAnotherProtocolVersionAndTooFewChannels) {
@@ -131,7 +294,7 @@ TEST(BridgeBus, OpenRefusesAnotherProtocolVersionAndTooFewChannels) {
     ManualClock clock;
     auto bus = BridgeBus::open(bridge_rig(), w.make(), {}, options_on(clock));
     ASSERT_FALSE(bus);
-    EXPECT_EQ(bus.error().code, ErrorCode::device);
+    EXPECT_EQ(bus.error().code, ErrorCode::device_config);
     EXPECT_NE(bus.error().message.find("version 2"), std::string::npos);
     EXPECT_TRUE(w.fake.of_type(bp::msg::kSetConfig).empty());  // nothing configured
   }
@@ -141,26 +304,28 @@ TEST(BridgeBus, OpenRefusesAnotherProtocolVersionAndTooFewChannels) {
     ManualClock clock;
     auto bus = BridgeBus::open(bridge_rig(), w.make(), {}, options_on(clock));
     ASSERT_FALSE(bus);
+    EXPECT_EQ(bus.error().code, ErrorCode::device_config);
     EXPECT_NE(bus.error().message.find("2 servo channels"), std::string::npos);
   }
 }
 
 TEST(BridgeBus, OpenRefusesRigsTheBridgeCannotDrive) {
-  auto expect_refused = [](RigDescription rig, const std::string& fragment) {
+  auto expect_refused = [](RigDescription rig, const std::string& fragment,
+                           ErrorCode code = ErrorCode::out_of_range) {
     Wire w;
     ManualClock clock;
     auto bus = BridgeBus::open(rig, w.make(), {}, options_on(clock));
     ASSERT_FALSE(bus);
-    EXPECT_EQ(bus.error().code, ErrorCode::out_of_range);
+    EXPECT_EQ(bus.error().code, code) << bus.error().message;
     EXPECT_NE(bus.error().message.find(fragment), std::string::npos) << bus.error().message;
     EXPECT_TRUE(w.fake.received.empty());  // refused before touching the wire
   };
   RigDescription r = bridge_rig();
   r.joints[1].servo.bus = BusKind::maestro;
-  expect_refused(r, "not bridge_pwm");
+  expect_refused(r, "not bridge_pwm", ErrorCode::usage);
   r = bridge_rig();
   r.joints[2].servo.channel = 0;
-  expect_refused(r, "also joint 0");
+  expect_refused(r, "also joint 0", ErrorCode::duplicate_name);
   r = bridge_rig();
   r.joints[0].servo.min_units = 400.0;
   expect_refused(r, "500..2500");

@@ -100,6 +100,71 @@ TEST(BridgeEndToEnd, TheDriverDrivesPulsesThroughTheFirmware) {
   }
 }
 
+TEST(BridgeEndToEnd, AHostThatOpensLongAfterTheBoardStartedSeesItThrough) {
+  // The board has run for 3 s with nobody reading: its start-up Hello and
+  // hundreds of samples and Status frames wait at the port. The host drops
+  // them, asks, and gets the running board's own answer.
+  auto rig = make_rig(sim::AvrMcu::atmega328p);
+  ASSERT_NE(rig, nullptr);
+  ASSERT_TRUE(rig->run_for(3.0));
+  const std::size_t waiting = rig->board().uart_available();
+  EXPECT_GT(waiting, 2000U) << "old output waits at the port";
+  sim::FirmwareClock clock(*rig);
+  drivers::BridgeOptions o;
+  o.clock = &clock;
+  auto bus =
+      drivers::BridgeBus::open(gimbal_rig(), std::make_unique<sim::FirmwareStream>(*rig), {}, o);
+  ASSERT_TRUE(bus) << bus.error().message;
+  EXPECT_EQ((*bus)->state(), DeviceState::inactive);
+  EXPECT_GE((*bus)->counters().discarded_bytes, waiting);
+  EXPECT_EQ((*bus)->bridge_counters().firmware_resets_seen, 0U);
+  EXPECT_LT(rig->time_s(), 3.0 + 0.5) << "no boot wait: the board answered at once";
+  ASSERT_TRUE((*bus)->activate({1100.0, 700.0, 1500.0})) << (*bus)->last_error();
+  clock.sleep_until(clock.now_s() + 0.05);
+  EXPECT_NEAR(last_width_us(*rig, 2), 1500.0, 1.0);
+  EXPECT_GT((*bus)->imu().available(), 0U) << "the samples of this session come";
+}
+
+TEST(BridgeEndToEnd, ABoardThatRestartsAsTheHostOpensIsWaitedForAndItsLatchCleared) {
+  // An earlier host left the board hung (its main loop stopped: the
+  // watchdog self-test) just before this host opens: the requests of the
+  // handshake go unanswered, the watchdog resets the chip, the firmware
+  // starts and sends its Hello, which is taken; the failsafe the reset
+  // latched is cleared; later Hellos answering the repeated requests are
+  // not restarts.
+  auto rig = make_rig(sim::AvrMcu::atmega328p);
+  ASSERT_NE(rig, nullptr);
+  Host earlier(*rig);
+  ASSERT_TRUE(earlier.run_for(0.05));
+  std::vector<std::uint8_t> magic(4);
+  bp::pack_watchdog_selftest(magic.data());
+  ASSERT_EQ(earlier.command(bp::msg::kWatchdogSelftest, magic)->result, bp::result::kOk);
+  const double t_open = rig->time_s();
+  sim::FirmwareClock clock(*rig);
+  drivers::BridgeOptions o;
+  o.clock = &clock;
+  auto bus =
+      drivers::BridgeBus::open(gimbal_rig(), std::make_unique<sim::FirmwareStream>(*rig), {}, o);
+  ASSERT_TRUE(bus) << bus.error().message;
+  EXPECT_NE((*bus)->reset_cause() & bp::reset_cause::kWatchdog, 0) << "the start that came";
+  EXPECT_GT(rig->time_s() - t_open, 0.2) << "it waited for the watchdog's reset";
+  EXPECT_LT(rig->time_s() - t_open, o.boot_wait_s);
+  EXPECT_NE((*bus)->last_error().find("watchdog"), std::string_view::npos) << (*bus)->last_error();
+  EXPECT_NE((*bus)->last_error().find("was cleared"), std::string_view::npos);
+  clock.sleep_until(clock.now_s() + 0.2);
+  EXPECT_TRUE((*bus)->poll());
+  EXPECT_EQ((*bus)->state(), DeviceState::inactive);
+  EXPECT_EQ((*bus)->bridge_counters().firmware_resets_seen, 0U);
+  ASSERT_TRUE((*bus)->activate({1100.0, 700.0, 1500.0})) << (*bus)->last_error();
+  double t = clock.now_s();
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_TRUE((*bus)->write_targets({1100.0, 700.0, 1500.0 + 5.0 * k})) << (*bus)->last_error();
+    t += kPeriod;
+    clock.sleep_until(t);
+  }
+  EXPECT_EQ((*bus)->state(), DeviceState::active);
+}
+
 TEST(BridgeEndToEnd, AHostThatGoesQuietTripsTheFirmwareAndTheDriverSaysSo) {
   Bench b = open_bench();
   ASSERT_NE(b.bus, nullptr);

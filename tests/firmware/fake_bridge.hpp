@@ -7,9 +7,13 @@
 // (bridge_e2e_test.cpp); this is for exact bytes, timing and faults.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <optional>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "bridge_protocol.h"
@@ -69,6 +73,7 @@ class FakeBridge {
     };
     switch (f.type) {
       case bp::msg::kHelloRequest: {
+        append(reply, before_hello);
         const std::uint8_t n = bp::pack_hello(hello, p);
         append(reply, frame_bytes(bp::msg::kHello, seq_++, Bytes(p, p + n)));
         break;
@@ -118,9 +123,25 @@ class FakeBridge {
     }
   }
 
+  /// The wire bytes of a frame the fake sends by itself (its next seq).
+  Bytes unsolicited(std::uint8_t type, const Bytes& payload) {
+    return frame_bytes(type, seq_++, payload);
+  }
+  Bytes hello_frame() {
+    std::uint8_t p[bp::kMaxPayload];
+    const std::uint8_t n = bp::pack_hello(hello, p);
+    return unsolicited(bp::msg::kHello, Bytes(p, p + n));
+  }
+  /// The firmware starts again: its own frames are numbered from 0, and it
+  /// forgets a partial frame.
+  void restart(std::uint8_t reset_cause) {
+    seq_ = 0;
+    rx_.reset();
+    hello.reset_cause = reset_cause;
+  }
   /// Frames the fake sends by itself (appear as input at once).
   void push(test::MemoryStream& s, std::uint8_t type, const Bytes& payload) {
-    const Bytes w = frame_bytes(type, seq_++, payload);
+    const Bytes w = unsolicited(type, payload);
     s.input.insert(s.input.end(), w.begin(), w.end());
   }
   void push_imu(test::MemoryStream& s, const bp::ImuSample& x) {
@@ -149,6 +170,9 @@ class FakeBridge {
   bp::Status status{};
   bool silent = false;
   bool drop_acks = false;
+  /// Sent before every Hello that answers a HelloRequest (old output the
+  /// board still had queued).
+  Bytes before_hello;
   std::uint8_t pulses_result = bp::result::kOk;
   std::optional<bp::SetPulses> last_pulses;
   std::vector<bp::Frame> received;
@@ -159,6 +183,85 @@ class FakeBridge {
   }
   bp::FrameReceiver rx_;
   std::uint8_t seq_ = 0;
+};
+
+/// A board on a port whose opening resets it, as an Arduino Uno's DTR
+/// line does, in the ManualClock's time: until boot_at_s the bootloader
+/// runs and eats whatever arrives (counted in lost_bytes); at boot_at_s the
+/// firmware starts (FakeBridge::restart) and sends its start-up Hello;
+/// from then on the fake answers. Reads wait on the clock as a port's read
+/// waits (the clock advances by the time a read waits, up to its timeout).
+/// `in_flight` is old output that reaches the host just after it flushed
+/// its input (bytes already on their way over USB). Without boot_at_s the
+/// board was not reset and answers at once.
+class BootingStream final : public drivers::ByteStream {
+ public:
+  BootingStream(FakeBridge& fake, ManualClock& clock) : fake_(fake), clock_(clock) {}
+
+  std::optional<double> boot_at_s;
+  std::uint8_t boot_reset_cause = bp::reset_cause::kExternal;
+  Bytes in_flight;
+  std::uint64_t lost_bytes = 0;
+  int flushes = 0;
+
+  drivers::IoResult read(std::span<std::uint8_t> buf, double timeout_s) noexcept override {
+    const double end = clock_.t + (timeout_s > 0.0 ? timeout_s : 0.0);
+    boot_if_due();
+    while (input_.size() < buf.size() && boot_at_s && *boot_at_s <= end) {
+      clock_.t = std::max(clock_.t, *boot_at_s);
+      boot_if_due();
+    }
+    std::size_t n = 0;
+    while (n < buf.size() && !input_.empty()) {
+      buf[n++] = input_.front();
+      input_.pop_front();
+    }
+    if (n == buf.size()) {
+      return {drivers::IoStatus::ok, n, 0};
+    }
+    clock_.t = std::max(clock_.t, end);  // waited the whole timeout
+    return {drivers::IoStatus::timeout, n, 0};
+  }
+  drivers::IoResult write(std::span<const std::uint8_t> bytes,
+                          double /*timeout_s*/) noexcept override {
+    boot_if_due();
+    if (boot_at_s) {
+      lost_bytes += bytes.size();  // the bootloader has the line
+    } else {
+      const Bytes reply = fake_.on_write(Bytes(bytes.begin(), bytes.end()));
+      input_.insert(input_.end(), reply.begin(), reply.end());
+    }
+    return {drivers::IoStatus::ok, bytes.size(), 0};
+  }
+  drivers::IoResult drain() noexcept override { return {}; }
+  void flush_input() noexcept override {
+    ++flushes;
+    input_.clear();
+    input_.insert(input_.end(), in_flight.begin(), in_flight.end());
+    in_flight.clear();
+  }
+  [[nodiscard]] int input_waiting() noexcept override {
+    boot_if_due();
+    return static_cast<int>(input_.size());
+  }
+  [[nodiscard]] const std::string& name() const noexcept override { return name_; }
+  /// Old output waiting at open (what the OS held before the port opened).
+  void preload(const Bytes& b) { input_.insert(input_.end(), b.begin(), b.end()); }
+
+ private:
+  void boot_if_due() {
+    if (boot_at_s && clock_.t >= *boot_at_s) {
+      boot_at_s.reset();
+      fake_.restart(boot_reset_cause);
+      const Bytes h = fake_.hello_frame();
+      input_.insert(input_.end(), h.begin(), h.end());
+    }
+  }
+
+  FakeBridge& fake_;
+  ManualClock& clock_;
+  std::deque<std::uint8_t> input_;
+  std::string name_ = "booting board";
 };
 
 }  // namespace swingspin::bridge_test

@@ -1,26 +1,52 @@
-// BridgeBus: the rig's three hobby servos and its MPU-6050 on the firmware
-// bridge (an Arduino running firmware_bridge/), behind the ServoBus seam
-// (core/include/swingspin/core/seams.hpp); BridgeImu: the bridge's raw IMU
-// stream as samples for the AHRS (core/ahrs.hpp). The wire protocol is
+// BridgeBus: the rig's three hobby servos on the firmware bridge (an
+// Arduino running firmware_bridge/), behind the ServoBus seam
+// (core/include/swingspin/core/seams.hpp). The wire protocol is
 // firmware_bridge/protocol/bridge_protocol.h, documented in
-// firmware_bridge/PROTOCOL.md; the same code runs in the firmware.
+// firmware_bridge/PROTOCOL.md; the same code runs in the firmware. Its
+// parts: the frame layer (bridge_link.hpp), the IMU stream the firmware
+// sends alongside (bridge_imu.hpp: BridgeImu), and here the bus.
 //
 // Units: pulse microseconds (the rig's servo units for
 // BusKind::bridge_pwm), sent as the firmware's 0.5 us ticks rounded to the
 // nearest.
 //
+// Opening the port (the host procedure: correct whether or not opening it
+// reset the board). An Arduino Uno's USB bridge pulses the board's reset
+// line (DTR) when its port is opened, and the bootloader then runs for
+// 1-2 s, eating whatever arrives, before the firmware starts and sends its
+// Hello. Other boards (and an Uno whose auto-reset is cut, or a simulated
+// board) are not reset: they have been running, sending Status and IMU
+// samples nobody read, and a host that waits for the start-up Hello never
+// sees it. So the probe:
+//  1. drops the input waiting at open (old output; counted in
+//     discarded_bytes) and any partial frame;
+//  2. writes a lone 0x00 (the board's receiver drops whatever partial frame
+//     an earlier host left), then a HelloRequest;
+//  3. waits for a Hello, reading and ignoring every frame before it
+//     (counted in frames_before_hello): a running board answers the
+//     request; a board that was reset sends its start-up Hello when its
+//     firmware starts (the requests sent meanwhile were lost in the
+//     bootloader). The request is repeated every reply deadline;
+//  4. confirms the board answers now: OutputsOff, whose Ack must carry the
+//     command's type and sequence number. An Ack that does not come
+//     (the Hello was old output, and the board is still in its bootloader)
+//     goes back to 2.
+// Steps 2-4 repeat until they succeed or boot_wait_s has passed (and at
+// least the attempts of one transaction: (1 + retries) x
+// failure_threshold): a bounded wait. Hellos that answer the repeated
+// requests are expected and ignored; from the Ack of step 4 on, every
+// Hello is a restart of the firmware.
+//
 // Lifecycle (DESIGN.md):
-//  - open(): probes before anything moves: a delimiter (so a partial frame
-//    left on the line is dropped), Hello (asked until boot_wait_s has
-//    passed; protocol version 1, enough
-//    channels for the rig, the reset cause), OutputsOff (a session never
-//    inherits pulses), SetConfig (frame period, heartbeat timeout, safe
-//    state, IMU stream), SetLimits of each joint's channel from the rig's
-//    servo range (rounded inwards to whole ticks), then Status. A failsafe
-//    the firmware latched before (the last host went quiet, or a watchdog
-//    reset: reset_cause() says which) is cleared when
-//    clear_failsafe_at_open (the default), and reported in last_error(); a
-//    latched e-stop is never cleared here (clear_estop()). Then Inactive.
+//  - open(): probes before anything moves: the procedure above (protocol
+//    version 1, enough channels for the rig, the reset cause), then
+//    SetConfig (frame period, heartbeat timeout, safe state, IMU stream),
+//    SetLimits of each joint's channel from the rig's servo range (rounded
+//    inwards to whole ticks), then Status. A failsafe the firmware latched
+//    before (the last host went quiet, or a watchdog reset: reset_cause()
+//    says which) is cleared when clear_failsafe_at_open (the default), and
+//    reported in last_error(); a latched e-stop is never cleared here
+//    (clear_estop()). Then Inactive.
 //  - activate(hold_units): SetPulses of the three channels = hold_units,
 //    and its Ack; Active only when the firmware applied them unclamped.
 //    Refused (false, still Inactive) while the firmware has its e-stop or
@@ -32,13 +58,16 @@
 //    latches Fault(timeout). A time, not a count: at 100 writes a second a
 //    count of late Acks would fault on a hiccup of a few tens of ms (USB
 //    latency, a busy host), well inside the firmware's own heartbeat
-//    budget. An Ack refusing the
-//    write, or a Status with the firmware's failsafe or e-stop latched,
-//    latches Fault(device_error) at once (the firmware has already made the
-//    servos safe). Every frame the host sends is also the firmware's
-//    heartbeat: while Active, write (or keep_alive()) at least every
-//    heartbeat_ms, or the firmware's failsafe trips.
+//    budget. An Ack refusing the write, or a Status with the firmware's
+//    failsafe or e-stop latched, latches Fault(device_error) at once (the
+//    firmware has already made the servos safe). Every frame the host
+//    sends is also the firmware's heartbeat: while Active, write (or
+//    keep_alive()) at least every heartbeat_ms, or the firmware's failsafe
+//    trips.
 //  - deactivate(): OutputsOff and its Ack. Active -> Inactive.
+//  - Commands with an Ack (the probe, activate, deactivate) go through
+//    ServoLink::transact: its retries, and outside Active its whole budget
+//    (servo_link.hpp); the input is never flushed between them.
 //  - A lost link (the stream says so) -> Reconnecting at once; reconnect()
 //    re-opens through the opener and probes again, landing in Inactive.
 //    clear_fault(): Fault -> probe (which clears the firmware's failsafe
@@ -54,12 +83,12 @@
 // firmware passes its board clock (sim/firmware FirmwareClock).
 //
 // Threading: one thread for the bus and its BridgeImu. Execution context:
-// open(), reconnect(), clear_fault(), clear_estop() are setup-time (they
-// allocate, and block for the probe); activate, deactivate,
-// write_targets, read_positions, keep_alive, estop, poll and the BridgeImu
-// reads are noexcept and allocation-free (every buffer, the frame parser
-// and the sample queue live in the object; blocking only on the bounded
-// I/O timeouts: write_targets and poll never wait for input).
+// open(), reconnect(), clear_fault(), clear_estop() and status() are
+// setup-time (they allocate, and block for the probe); activate,
+// deactivate, write_targets, read_positions, keep_alive, estop, poll and the
+// BridgeImu reads are noexcept and allocation-free (every buffer, the frame
+// parser and the sample queue live in the object; blocking only on the
+// bounded I/O timeouts: write_targets and poll never wait for input).
 #pragma once
 
 #include <array>
@@ -75,6 +104,8 @@
 #include "swingspin/core/result.hpp"
 #include "swingspin/core/rig.hpp"
 #include "swingspin/core/seams.hpp"
+#include "swingspin/drivers/bridge_imu.hpp"
+#include "swingspin/drivers/bridge_link.hpp"
 #include "swingspin/drivers/byte_stream.hpp"
 #include "swingspin/drivers/servo_link.hpp"
 
@@ -92,8 +123,10 @@ struct BridgeOptions {
   double ack_stall_s = 0.25;
   /// The line's baud rate, for reply deadlines (the firmware runs 115200).
   int baud = 115200;
-  /// How long open() keeps asking for Hello (0..30 s): an Arduino resets
-  /// when its port is opened and its bootloader runs for 1-2 s first.
+  /// How long open() keeps at the Hello handshake (0..30 s; see "Opening
+  /// the port" above): an Arduino resets when its port is opened and its
+  /// bootloader runs for 1-2 s first. At least the attempts of one
+  /// transaction are made whatever this says.
   double boot_wait_s = 2.5;
   /// Sent with SetConfig at open (ranges in bridge_protocol.h): 50 Hz
   /// frames, a 250 ms heartbeat timeout, pulses off as the safe state, the
@@ -107,65 +140,19 @@ struct BridgeOptions {
   const Clock* clock = nullptr;
 };
 
-/// Counts beyond ServoLink's, since the bus was made.
-struct BridgeCounters {
-  std::uint64_t frames_received = 0;
-  std::uint64_t frames_dropped = 0;  ///< from the firmware: CRC, COBS, length
-  std::uint64_t acks_late = 0;       ///< Acks after their write was counted as failed
-  std::uint64_t imu_samples = 0;
-  std::uint64_t imu_samples_lost = 0;      ///< gaps in the firmware's sample index
-  std::uint64_t imu_queue_overflows = 0;   ///< dropped because nobody read them
-  std::uint64_t firmware_resets_seen = 0;  ///< unsolicited Hellos
-};
-
-class BridgeBus;
-
-/// The bridge's MPU-6050 stream: raw samples in SI units (accel m/s^2 as
-/// specific force, gyro rad/s, both in the chip's axes; no magnetometer),
-/// for core's AHRS. The firmware streams at its configured rate
-/// (BridgeOptions::firmware.imu_period_ms); every sample is queued (up to
-/// BridgeBus::kImuQueue, the oldest dropped and counted beyond that).
-///
-/// Timestamps: the MCU's microsecond clock of the burst, unwrapped, mapped
-/// onto the bus's clock by an offset anchored at the first sample's arrival
-/// and slewed (by at most 0.1% of the time passed) towards the smallest
-/// (arrival - MCU time) seen, which itself leaks upwards by 100 ppm so a
-/// slow MCU crystal cannot make it stale. So t_s only increases, its
-/// spacing is the MCU's within 0.1%, and it converges on the measurement
-/// time plus the least transport latency. An offset 0.5 s off re-anchors
-/// (a firmware restart).
-///
-/// Threading and context: as the bus (noexcept, allocation-free).
-class BridgeImu {
+class BridgeBus final : public ServoBus, private BridgeFrameSink {
  public:
-  explicit BridgeImu(BridgeBus& bus) noexcept : bus_(bus) {}
-  /// The oldest sample not yet taken (takes whatever input has arrived
-  /// first); nullopt when none is waiting or the link is lost.
-  [[nodiscard]] std::optional<RawImuSample> next() noexcept;
-  /// The newest sample, dropping older ones; nullopt when none is waiting.
-  [[nodiscard]] std::optional<RawImuSample> read() noexcept;
-  /// The firmware's IMU state (bridge::imu_state) from its last Status;
-  /// nullopt before one.
-  [[nodiscard]] std::optional<std::uint8_t> state() const noexcept;
-  /// Samples waiting.
-  [[nodiscard]] std::size_t available() const noexcept;
-
- private:
-  BridgeBus& bus_;
-};
-
-class BridgeBus final : public ServoBus {
- public:
-  static constexpr std::size_t kImuQueue = 512;
+  static constexpr std::size_t kImuQueue = BridgeImuStream::kCapacity;
 
   /// Checks the rig (every joint on BusKind::bridge_pwm, channels 0..15
   /// and distinct, servo ranges within 500..2500 us) and the options, then
   /// probes (see the top of this file). `stream` may be null when `opener`
   /// is given. Errors: out_of_range for the rig or options (naming the
-  /// joint or field), timeout when the firmware does not answer, device
-  /// when it answers wrongly (another protocol version, too few channels,
-  /// refused settings), io when the link is lost or cannot open.
-  /// Setup-time.
+  /// joint or field; usage for joints on another bus kind; duplicate_name
+  /// for a channel used twice), timeout when the firmware does not answer,
+  /// device_config for a firmware of another protocol version or with too
+  /// few channels, device when it refuses settings, io when the link is
+  /// lost or cannot open. Setup-time.
   static Result<std::unique_ptr<BridgeBus>> open(const RigDescription& rig,
                                                  std::unique_ptr<ByteStream> stream,
                                                  StreamOpener opener,
@@ -192,9 +179,19 @@ class BridgeBus final : public ServoBus {
   /// samples). False when the link is lost.
   bool poll() noexcept;
 
+  // --- the seam's lifecycle face (setup-time, never from the tick) -------
+  /// Re-opens through the opener and probes (the procedure above);
+  /// Inactive on success. invalid_state while Active.
+  Status reconnect() override;
+  /// Fault -> probe -> Inactive (clearing the firmware's failsafe when
+  /// clear_failsafe_at_open). ok when Inactive or Active; invalid_state
+  /// while Reconnecting.
+  Status clear_fault() override;
+  /// "the firmware bridge on PORT", the link's state, counts (CRC errors
+  /// of the frames from the firmware among them) and last error.
+  [[nodiscard]] DeviceStatus status() const override;
+
   // --- setup-time -------------------------------------------------------------
-  Status reconnect();
-  Status clear_fault();
   /// Clears the firmware's e-stop latch (and the bus's Fault, through a
   /// probe). The explicit acknowledge the e-stop needs.
   Status clear_estop();
@@ -234,25 +231,29 @@ class BridgeBus final : public ServoBus {
   BridgeBus(const RigDescription& rig, std::unique_ptr<ByteStream> stream, StreamOpener opener,
             const BridgeOptions& options);
 
-  [[nodiscard]] double now_s() const noexcept;
+  [[nodiscard]] double now_s() const noexcept { return frames_.now_s(); }
   Status probe();
+  /// Steps 1-4 of "Opening the port"; the Hello in hello_.
+  Status handshake(const std::string& where);
   Status probe_error(ErrorCode code, const std::string& message);
   /// Sends a frame (the next sequence number); its seq in *seq.
   Attempt send(std::uint8_t type, const std::uint8_t* payload, std::size_t len,
                std::uint8_t* seq) noexcept;
-  /// A command and its Ack, with retries; the Ack's result in *result.
+  /// A command and its Ack (of this type and sequence number) in one
+  /// ServoLink transaction; the Ack's result in *result.
   Attempt command(std::uint8_t type, const std::uint8_t* payload, std::size_t len,
                   std::uint8_t* result) noexcept;
-  /// Waits (up to timeout_s) for a frame of `type` (an Ack of `ack_seq`
-  /// when type is kAck); true when it came.
-  Attempt wait_for(std::uint8_t type, std::uint8_t ack_seq, double timeout_s) noexcept;
-  /// Reads what is waiting (up to the buffer) and handles it; false when
-  /// the link is lost.
-  bool drain() noexcept;
-  void handle(const bridge::Frame& frame) noexcept;
+  /// A request answered by a frame of `reply_type` (Hello, Status), in one
+  /// ServoLink transaction.
+  Attempt request(std::uint8_t type, std::uint8_t reply_type, std::size_t reply_bytes) noexcept;
+  /// Waits (up to timeout_s) for a frame of `type` (an Ack of
+  /// (`ack_type`, `ack_seq`) when type is kAck).
+  Attempt wait_for(std::uint8_t type, std::uint8_t ack_type, std::uint8_t ack_seq,
+                   double timeout_s) noexcept;
+  void on_frame(const bridge::Frame& frame) noexcept override;
   void handle_ack(const bridge::Ack& ack) noexcept;
   void handle_status(const bridge::Status& status) noexcept;
-  void handle_imu(const bridge::ImuSample& sample) noexcept;
+  void handle_hello(const bridge::Hello& hello) noexcept;
   void expire_pending() noexcept;
   bool to_ticks(const Units& units, std::array<std::uint16_t, 3>* ticks) noexcept;
   std::size_t encode_pulses(const std::array<std::uint16_t, 3>& ticks) noexcept;
@@ -261,25 +262,26 @@ class BridgeBus final : public ServoBus {
 
   ServoLink link_;
   BridgeOptions options_;
+  BridgeCounters counters_;
+  BridgeFrameLink frames_;
   std::array<std::uint8_t, 3> channels_{};
   std::array<double, 3> min_units_{};
   std::array<double, 3> max_units_{};
   std::array<std::string, 3> joint_names_;
   std::uint8_t first_channel_ = 0;
   std::uint8_t span_ = 0;  ///< channels first_channel_ .. + span_ - 1 cover the joints
-
-  bridge::FrameReceiver rx_;
-  bridge::Frame frame_{};
-  std::array<std::uint8_t, bridge::kMaxWire> tx_{};
   std::array<std::uint8_t, bridge::kMaxPayload> payload_{};
-  std::array<std::uint8_t, 256> in_{};
-  std::uint8_t seq_ = 0;
 
-  // What the last wait_for was waiting for, and what came.
+  /// What the current wait is for, and whether it came.
   std::uint8_t want_type_ = 0;
+  std::uint8_t want_ack_type_ = 0;
   std::uint8_t want_seq_ = 0;
   bool got_ = false;
   bridge::Ack got_ack_{};
+  /// At open: frames before the first Hello are not acted on; Hellos until
+  /// the handshake's Ack are answers to its repeated requests.
+  bool awaiting_hello_ = false;
+  bool in_handshake_ = false;
 
   static constexpr std::size_t kMaxPending = 16;
   std::array<Pending, kMaxPending> pending_{};
@@ -289,23 +291,10 @@ class BridgeBus final : public ServoBus {
   double last_ack_s_ = 0.0;
 
   bridge::Hello hello_{};
-  bool have_hello_ = false;
   std::optional<bridge::Status> status_;
   std::optional<Units> last_units_;
-  BridgeCounters counters_;
 
-  // The IMU stream: samples converted to SI, in a ring read by BridgeImu.
-  std::array<RawImuSample, kImuQueue> imu_queue_{};
-  std::size_t imu_head_ = 0;
-  std::size_t imu_count_ = 0;
-  bool imu_have_index_ = false;
-  std::uint16_t imu_last_index_ = 0;
-  bool imu_have_time_ = false;
-  std::uint32_t imu_last_us_ = 0;
-  std::uint64_t imu_mcu_us_ = 0;      ///< unwrapped MCU time of the newest sample
-  double imu_offset_s_ = 0.0;         ///< host time - MCU time, applied
-  double imu_offset_target_s_ = 0.0;  ///< the least (arrival - MCU time) seen, leaking
-  double imu_offset_at_s_ = 0.0;
+  BridgeImuStream imu_stream_;
   BridgeImu imu_{*this};
 };
 
