@@ -3,6 +3,7 @@
 find_package(Threads REQUIRED)
 target_sources(swingspin_drivers PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/sensor_reader.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/threaded_sensor.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/bno055_protocol.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/bno055_calibration.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/bno055_sensor.cpp

@@ -1,5 +1,6 @@
-// Bno055Sensor: setup, transactions with retries, the reader thread
-// (datasheet BST-BNO055-DS000 sections 3.3, 3.4, 3.6.4, 4.7; see bno055.hpp).
+// Bno055Sensor: setup, transactions with retries, the polls of the reader
+// (datasheet BST-BNO055-DS000 sections 3.3, 3.4, 3.6.4, 4.7; see bno055.hpp;
+// the thread, staleness and faults are ThreadedSensor's).
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -78,15 +79,17 @@ StalenessRule rule_of(const Bno055Options& o) noexcept {
 
 Bno055Sensor::Bno055Sensor(std::unique_ptr<ByteStream> stream, ByteStreamOpener reopen,
                            Clock& clock, const Bno055Options& options)
-    : stream_(std::move(stream)),
+    : ThreadedSensor(clock, "bno055 on " + stream->name(), rule_of(options)),
+      stream_(std::move(stream)),
       reopen_(std::move(reopen)),
-      clock_(clock),
       options_(options),
-      name_("bno055 on " + stream_->name()),
       fusion_mode_(options.mode == Bno055FusionMode::imu ? OperatingMode::imu
-                                                         : OperatingMode::ndof),
-      period_s_(1.0 / options.sample_rate_hz),
-      feed_(rule_of(options)) {}
+                                                         : OperatingMode::ndof) {
+  set_period_s(1.0 / options.sample_rate_hz);
+  if (options.output_axes == Bno055OutputAxes::chip) {
+    q_remapped_out_ = bno055::remap_rotation(options.axis_remap).inverse();
+  }
+}
 
 Result<std::unique_ptr<Bno055Sensor>> Bno055Sensor::open(std::unique_ptr<ByteStream> stream,
                                                          ByteStreamOpener reopen, Clock& clock,
@@ -126,7 +129,7 @@ bool Bno055Sensor::send(std::span<const std::uint8_t> request, Transaction& t) n
   std::size_t sent = 0;
   while (sent < request.size()) {
     if (sent > 0) {
-      clock_.sleep_until(clock_.now_s() + options_.chunk_pause_s);
+      clock().sleep_until(clock().now_s() + options_.chunk_pause_s);
     }
     const std::size_t n = std::min(chunk, request.size() - sent);
     const IoResult w = stream_->write(request.subspan(sent, n), options_.reply_timeout_s);
@@ -166,7 +169,7 @@ Bno055Sensor::Transaction Bno055Sensor::transact(std::span<const std::uint8_t> r
     if (a > 0) {
       // A stop is waiting for the reader: give up rather than retry (the
       // destructor should not wait out every retry's timeout).
-      if (stopping_.load(std::memory_order_relaxed)) {
+      if (stopping()) {
         break;
       }
       counters_.retries.fetch_add(1, std::memory_order_relaxed);
@@ -209,7 +212,7 @@ Bno055Sensor::Transaction Bno055Sensor::transact(std::span<const std::uint8_t> r
       t.status = h.status;
       if (h.status == UartStatus::bus_over_run) {
         counters_.overruns.fetch_add(1, std::memory_order_relaxed);
-        clock_.sleep_until(clock_.now_s() + kOverrunPause_s);
+        clock().sleep_until(clock().now_s() + kOverrunPause_s);
       }
       if (bno055::is_transient(h.status)) {
         continue;
@@ -249,7 +252,7 @@ Error Bno055Sensor::error_of(const Transaction& t, std::string_view what) const 
     case Outcome::ok:
       break;
     case Outcome::status:
-      return Error{ErrorCode::device, name_ + ": " + w + " answered EE " +
+      return Error{ErrorCode::device, name() + ": " + w + " answered EE " +
                                           bno055::hex_byte(static_cast<std::uint8_t>(t.status)) +
                                           " (" + std::string(bno055::to_string(t.status)) + ")" +
                                           tries};
@@ -258,20 +261,20 @@ Error Bno055Sensor::error_of(const Transaction& t, std::string_view what) const 
       if (t.attempts > 1 || options_.retries == 0) {
         hint = ": is it powered, wired TX to RX, in UART mode (PS1 high, PS0 low), at 115200 baud?";
       }
-      return Error{ErrorCode::timeout, name_ + ": no reply to " + w + " within " +
+      return Error{ErrorCode::timeout, name() + ": no reply to " + w + " within " +
                                            std::to_string(options_.reply_timeout_s) + " s" + tries +
                                            hint};
     }
     case Outcome::malformed:
-      return Error{ErrorCode::device, name_ + ": " + w + " got replies that are not BNO055 " +
+      return Error{ErrorCode::device, name() + ": " + w + " got replies that are not BNO055 " +
                                           "UART replies (BB len data / EE status)" + tries};
     case Outcome::link_lost:
-      return Error{ErrorCode::io, name_ + ": link lost during " + w};
+      return Error{ErrorCode::io, name() + ": link lost during " + w};
     case Outcome::io_error:
-      return Error{ErrorCode::io, name_ + ": I/O error during " + w + " (errno " +
+      return Error{ErrorCode::io, name() + ": I/O error during " + w + " (errno " +
                                       std::to_string(t.os_error) + ")"};
   }
-  return Error{ErrorCode::device, name_ + ": " + w + " failed"};
+  return Error{ErrorCode::device, name() + ": " + w + " failed"};
 }
 
 Status Bno055Sensor::read_registers(std::uint8_t reg, std::span<std::uint8_t> out,
@@ -304,7 +307,7 @@ Status Bno055Sensor::set_mode(OperatingMode mode) {
   }
   // Table 3-6. Until the first switch the previous mode is unknown: wait as
   // for the longer direction.
-  clock_.sleep_until(clock_.now_s() + bno055::mode_switch_delay_s(mode_, mode));
+  clock().sleep_until(clock().now_s() + bno055::mode_switch_delay_s(mode_, mode));
   mode_ = mode;
   return {};
 }
@@ -333,7 +336,7 @@ Status Bno055Sensor::setup(const std::optional<bno055::CalibrationProfile>& prof
       return error_of(t, "CHIP_ID read");
     }
     if (id[0] != bno055::kChipId) {
-      return Error{ErrorCode::device, name_ + ": CHIP_ID read " + hex_byte(id[0]) +
+      return Error{ErrorCode::device, name() + ": CHIP_ID read " + hex_byte(id[0]) +
                                           " (expected 0xA0): not a BNO055, or another "
                                           "device on this port"};
     }
@@ -351,8 +354,8 @@ Status Bno055Sensor::setup(const std::optional<bno055::CalibrationProfile>& prof
     if (!send(req.span(), t) && t.outcome == Transaction::Outcome::link_lost) {
       return error_of(t, "SYS_TRIGGER reset");
     }
-    const double reset_s = clock_.now_s();
-    clock_.sleep_until(reset_s + bno055::kResetTime_s);
+    const double reset_s = clock().now_s();
+    clock().sleep_until(reset_s + bno055::kResetTime_s);
     stream_->flush_input();
     for (;;) {
       Status ok = probe();
@@ -360,7 +363,7 @@ Status Bno055Sensor::setup(const std::optional<bno055::CalibrationProfile>& prof
         break;
       }
       if (ok.error().code != ErrorCode::timeout ||
-          clock_.now_s() > reset_s + bno055::kResetTime_s + kBootWindow_s) {
+          clock().now_s() > reset_s + bno055::kResetTime_s + kBootWindow_s) {
         return Error{ok.error().code, ok.error().message + " (after a reset)"};
       }
     }
@@ -401,7 +404,7 @@ Status Bno055Sensor::setup(const std::optional<bno055::CalibrationProfile>& prof
   }
   if (map_back != map) {
     return Error{ErrorCode::device,
-                 name_ + ": axis remap " + bno055::format_axis_remap(options_.axis_remap) +
+                 name() + ": axis remap " + bno055::format_axis_remap(options_.axis_remap) +
                      " written as " + hex_byte(map[0]) + " " + hex_byte(map[1]) + " reads back " +
                      hex_byte(map_back[0]) + " " + hex_byte(map_back[1])};
   }
@@ -422,7 +425,7 @@ Status Bno055Sensor::setup(const std::optional<bno055::CalibrationProfile>& prof
     return ok;
   }
   if (mode_back[0] != static_cast<std::uint8_t>(fusion_mode_)) {
-    return Error{ErrorCode::device, name_ + ": OPR_MODE reads " + hex_byte(mode_back[0]) +
+    return Error{ErrorCode::device, name() + ": OPR_MODE reads " + hex_byte(mode_back[0]) +
                                         " after writing " +
                                         hex_byte(static_cast<std::uint8_t>(fusion_mode_)) + " (" +
                                         std::string(bno055::to_string(fusion_mode_)) + ")"};
@@ -447,8 +450,8 @@ Status Bno055Sensor::with_config_mode(const std::function<Status()>& body) {
 // Calibration profile (section 3.6.4) ----------------------------------------
 
 Status Bno055Sensor::save_calibration(const std::filesystem::path& path) {
-  if (latched_.load() == DeviceFault::link_lost || !stream_) {
-    return Error{ErrorCode::io, name_ + ": link lost: reconnect() before saving the calibration"};
+  if (latched() == DeviceFault::link_lost || !stream_) {
+    return Error{ErrorCode::io, name() + ": link lost: reconnect() before saving the calibration"};
   }
   stop_reader();
   std::optional<bno055::CalibrationStatus> status;
@@ -472,10 +475,10 @@ Status Bno055Sensor::save_calibration(const std::filesystem::path& path) {
 Status Bno055Sensor::load_calibration(const std::filesystem::path& path) {
   Result<bno055::CalibrationProfile> profile = bno055::load_calibration_file(path);
   if (!profile) {
-    return Error{profile.error().code, name_ + ": " + profile.error().message};
+    return Error{profile.error().code, name() + ": " + profile.error().message};
   }
-  if (latched_.load() == DeviceFault::link_lost || !stream_) {
-    return Error{ErrorCode::io, name_ + ": link lost: reconnect() before loading a calibration"};
+  if (latched() == DeviceFault::link_lost || !stream_) {
+    return Error{ErrorCode::io, name() + ": link lost: reconnect() before loading a calibration"};
   }
   stop_reader();
   const std::array<std::uint8_t, bno055::kProfileBytes> bytes = bno055::encode_profile(*profile);
@@ -489,72 +492,52 @@ Status Bno055Sensor::load_calibration(const std::filesystem::path& path) {
   return ok;
 }
 
-// Reconnection -------------------------------------------------------------------
+// The lifecycle face (ThreadedSensor's reconnect and clear_fault) -------------------
 
-Status Bno055Sensor::reconnect() {
-  stop_reader();
-  state_.store(DeviceState::reconnecting);
-  const auto fail = [this](Error e) -> Status {
-    if (latched_.load() == DeviceFault::none) {
-      latched_.store(DeviceFault::link_lost);
-    }
-    state_.store(DeviceState::fault);
-    return e;
-  };
+Status Bno055Sensor::reopen() {
   if (!reopen_) {
-    return fail(Error{ErrorCode::io, name_ + ": no way to reopen the stream (no opener given)"});
+    return Error{ErrorCode::io, name() + ": no way to reopen the stream (no opener given)"};
   }
+  stream_.reset();
+  Result<std::unique_ptr<ByteStream>> s = reopen_();
+  if (!s) {
+    return Error{s.error().code, name() + ": reopen failed: " + s.error().message};
+  }
+  if (!*s) {
+    return Error{ErrorCode::io, name() + ": the opener gave no stream"};
+  }
+  stream_ = std::move(*s);
+  return {};
+}
+
+Status Bno055Sensor::reconfigure() {
   std::optional<bno055::CalibrationProfile> profile;
   if (options_.calibration_file) {
     Result<bno055::CalibrationProfile> p =
         bno055::load_calibration_file(*options_.calibration_file);
     if (!p) {
-      return fail(Error{p.error().code, name_ + ": " + p.error().message});
+      return Error{p.error().code, name() + ": " + p.error().message};
     }
     profile = *p;
   }
-  stream_.reset();
-  Result<std::unique_ptr<ByteStream>> s = reopen_();
-  if (!s) {
-    return fail(Error{s.error().code, name_ + ": reopen failed: " + s.error().message});
-  }
-  if (!*s) {
-    return fail(Error{ErrorCode::io, name_ + ": the opener gave no stream"});
-  }
-  stream_ = std::move(*s);
-  if (Status ok = setup(profile); !ok) {
-    return fail(ok.error());
-  }
-  {
-    const std::lock_guard lock(message_mutex_);
-    fault_message_.clear();
-  }
-  latched_.store(DeviceFault::none);
-  start_reader();
-  return {};
+  return setup(profile);
+}
+
+DeviceCounters Bno055Sensor::device_counters() const noexcept {
+  constexpr auto r = std::memory_order_relaxed;
+  DeviceCounters c;
+  c.transactions = counters_.transactions.load(r);
+  c.retries = counters_.retries.load(r);
+  c.timeouts = counters_.timeouts.load(r);
+  c.bad_replies = counters_.bad_replies.load(r);
+  c.samples = counters_.samples.load(r);
+  return c;
 }
 
 // The reader ---------------------------------------------------------------------
 
-void Bno055Sensor::start_reader() {
-  if (latched_.load() != DeviceFault::none || !stream_) {
-    state_.store(DeviceState::fault);
-    return;
-  }
-  state_.store(DeviceState::inactive);
-  // Before the thread: from here ages count from now, and the sample from
-  // before a reconnect or a calibration pause is forgotten at once (read
-  // by other threads meanwhile, it would show as a stale sample).
-  feed_.start(clock_.now_s(), period_s_);
-  if (options_.polling == Bno055Polling::caller) {
-    return;
-  }
-  reader_ = std::jthread([this](const std::stop_token& stop) { run(stop); });
-}
-
 bool Bno055Sensor::poll_once() noexcept {
-  if (options_.polling != Bno055Polling::caller ||
-      latched_.load(std::memory_order_relaxed) != DeviceFault::none || !stream_) {
+  if (options_.polling != Bno055Polling::caller || latched() != DeviceFault::none || !stream_) {
     return false;
   }
   const std::uint64_t before = counters_.samples.load(std::memory_order_relaxed);
@@ -562,40 +545,21 @@ bool Bno055Sensor::poll_once() noexcept {
   return counters_.samples.load(std::memory_order_relaxed) != before;
 }
 
-void Bno055Sensor::stop_reader() noexcept {
-  if (reader_.joinable()) {
-    stopping_.store(true, std::memory_order_relaxed);
-    reader_.request_stop();
-    reader_.join();
-    stopping_.store(false, std::memory_order_relaxed);
-  }
-}
-
-void Bno055Sensor::latch(DeviceFault fault, std::string message) noexcept {
-  try {
-    const std::lock_guard lock(message_mutex_);
-    fault_message_ = name_ + ": " + std::move(message);
-  } catch (...) {  // NOLINT(bugprone-empty-catch): the fault itself is what matters
-  }
-  latched_.store(fault);
-  state_.store(DeviceState::fault);
-}
-
-void Bno055Sensor::run(const std::stop_token& stop) noexcept {
-  double next_s = clock_.now_s();
-  while (!stop.stop_requested() && latched_.load(std::memory_order_relaxed) == DeviceFault::none) {
+void Bno055Sensor::run_reader(const std::stop_token& stop) noexcept {
+  double next_s = clock().now_s();
+  while (!stop.stop_requested() && latched() == DeviceFault::none) {
     poll();
-    next_s += period_s_;
+    next_s += period_s();
     // Fallen behind by more than a period (a slow reply): start a new grid
     // rather than polling back to back.
-    const double now_s = clock_.now_s();
-    if (now_s > next_s + period_s_) {
+    const double now_s = clock().now_s();
+    if (now_s > next_s + period_s()) {
       next_s = now_s;
     }
     // A sleep may end early (a signal, a simulated clock): poll only once the
     // deadline has passed, so the grid never runs ahead.
-    while (!stop.stop_requested() && clock_.now_s() < next_s) {
-      clock_.sleep_until(next_s);
+    while (!stop.stop_requested() && clock().now_s() < next_s) {
+      clock().sleep_until(next_s);
     }
   }
 }
@@ -640,41 +604,13 @@ void Bno055Sensor::poll() noexcept {
     counters_.bad_samples.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  feed_.publish(clock_.now_s(), *q, bno055::decode_calib_stat(calib).sys, qua);
+  // Bno055OutputAxes::chip: turned back into the chip's own axes (the
+  // identity otherwise).
+  feed().publish(clock().now_s(), *q * q_remapped_out_, bno055::decode_calib_stat(calib).sys, qua);
   counters_.samples.fetch_add(1, std::memory_order_relaxed);
 }
 
 // Readers (any thread) ---------------------------------------------------------
-
-std::optional<OrientationSample> Bno055Sensor::read() noexcept {
-  if (fault() != DeviceFault::none) {
-    return std::nullopt;
-  }
-  return feed_.newest();
-}
-
-DeviceFault Bno055Sensor::fault() const noexcept {
-  const DeviceFault f = latched_.load(std::memory_order_acquire);
-  if (f != DeviceFault::none) {
-    return f;
-  }
-  if (state_.load(std::memory_order_relaxed) == DeviceState::reconnecting) {
-    return DeviceFault::link_lost;
-  }
-  return stale() ? DeviceFault::timeout : DeviceFault::none;
-}
-
-bool Bno055Sensor::stale() const noexcept {
-  return feed_.stale(clock_.now_s());
-}
-
-std::optional<double> Bno055Sensor::age_s() const noexcept {
-  return feed_.age_s(clock_.now_s());
-}
-
-std::optional<OrientationSample> Bno055Sensor::newest() const noexcept {
-  return feed_.newest();
-}
 
 std::optional<bno055::CalibrationStatus> Bno055Sensor::calibration() const noexcept {
   const std::uint16_t c = calib_stat_.load(std::memory_order_relaxed);
@@ -689,15 +625,6 @@ Bno055Counters Bno055Sensor::counters() const noexcept {
   return {counters_.transactions.load(r), counters_.retries.load(r),     counters_.overruns.load(r),
           counters_.timeouts.load(r),     counters_.bad_replies.load(r), counters_.samples.load(r),
           counters_.bad_samples.load(r)};
-}
-
-DeviceState Bno055Sensor::state() const noexcept {
-  return state_.load(std::memory_order_relaxed);
-}
-
-std::string Bno055Sensor::fault_message() const {
-  const std::lock_guard lock(message_mutex_);
-  return fault_message_;
 }
 
 }  // namespace swingspin::drivers

@@ -39,12 +39,11 @@ Status check_options(const HidSensorOptions& o) {
 HidOrientationSensor::HidOrientationSensor(std::unique_ptr<HidDevice> device,
                                            HidDeviceOpener reopen, Clock& clock,
                                            const HidSensorOptions& options)
-    : device_(std::move(device)),
+    : ThreadedSensor(clock, "HID sensor " + device->path(),
+                     StalenessRule{options.stale_after_periods, options.detect_frozen}),
+      device_(std::move(device)),
       reopen_(std::move(reopen)),
-      clock_(clock),
-      options_(options),
-      name_("HID sensor " + device_->path()),
-      feed_(StalenessRule{options.stale_after_periods, options.detect_frozen}) {}
+      options_(options) {}
 
 Result<std::unique_ptr<HidOrientationSensor>> HidOrientationSensor::open(
     std::unique_ptr<HidDevice> device, HidDeviceOpener reopen, Clock& clock,
@@ -58,29 +57,29 @@ Result<std::unique_ptr<HidOrientationSensor>> HidOrientationSensor::open(
   // The constructor is private: make_unique cannot reach it.
   std::unique_ptr<HidOrientationSensor> s(
       new HidOrientationSensor(std::move(device), std::move(reopen), clock, options));
-  if (Status ok = s->configure(); !ok) {
+  if (Status ok = s->reconfigure(); !ok) {
     return ok.error();
   }
-  s->start_reader();
+  s->start_streaming(true);
   return s;
 }
 
 HidOrientationSensor::~HidOrientationSensor() {
-  stop_reader();
+  stop_reader();  // the reader runs run_reader() on this object's members
 }
 
-Status HidOrientationSensor::configure() {
+Status HidOrientationSensor::reconfigure() {
   Result<std::vector<std::uint8_t>> bytes = device_->report_descriptor();
   if (!bytes) {
-    return Error{bytes.error().code, name_ + ": " + bytes.error().message};
+    return Error{bytes.error().code, name() + ": " + bytes.error().message};
   }
   Result<hid::ReportDescriptor> descriptor = hid::parse_report_descriptor(*bytes);
   if (!descriptor) {
-    return Error{descriptor.error().code, name_ + ": " + descriptor.error().message};
+    return Error{descriptor.error().code, name() + ": " + descriptor.error().message};
   }
   Result<hid::OrientationLayout> layout = hid::find_orientation_layout(*descriptor);
   if (!layout) {
-    return Error{layout.error().code, name_ + ": " + layout.error().message};
+    return Error{layout.error().code, name() + ": " + layout.error().message};
   }
   layout_ = std::move(*layout);
   // Room for the longest input report, with its id byte: a report of
@@ -94,9 +93,9 @@ Status HidOrientationSensor::configure() {
   }
   buffer_.assign(longest + 1, 0);
 
-  period_s_ = kDefaultPeriod_s;
+  set_period_s(kDefaultPeriod_s);
   if (options_.sample_period_s) {
-    period_s_ = *options_.sample_period_s;
+    set_period_s(*options_.sample_period_s);
   } else if (layout_.report_interval) {
     std::vector<std::uint8_t> feature(
         std::max<std::size_t>(layout_.report_interval_report_bytes, 1), 0);
@@ -106,71 +105,52 @@ Status HidOrientationSensor::configure() {
       const std::optional<double> interval_s = hid::decode_report_interval_s(
           layout_, std::span<const std::uint8_t>(feature.data(), static_cast<std::size_t>(n)));
       if (interval_s && *interval_s > 0.0 && *interval_s <= 60.0) {
-        period_s_ = *interval_s;
+        set_period_s(*interval_s);
       }
     }
   }
   return {};
 }
 
-Status HidOrientationSensor::reconnect() {
-  stop_reader();
-  state_.store(DeviceState::reconnecting);
-  const auto fail = [this](Error e) -> Status {
-    if (latched_.load() == DeviceFault::none) {
-      latched_.store(DeviceFault::link_lost);
-    }
-    state_.store(DeviceState::fault);
-    return e;
-  };
+Status HidOrientationSensor::reopen() {
   if (!reopen_) {
-    return fail(Error{ErrorCode::io, name_ + ": no way to reopen the device (no opener given)"});
+    return Error{ErrorCode::io, name() + ": no way to reopen the device (no opener given)"};
   }
   device_.reset();
   Result<std::unique_ptr<HidDevice>> d = reopen_();
   if (!d) {
-    return fail(Error{d.error().code, name_ + ": reopen failed: " + d.error().message});
+    return Error{d.error().code, name() + ": reopen failed: " + d.error().message};
   }
   if (!*d) {
-    return fail(Error{ErrorCode::io, name_ + ": the opener gave no device"});
+    return Error{ErrorCode::io, name() + ": the opener gave no device"};
   }
   device_ = std::move(*d);
-  if (Status ok = configure(); !ok) {
-    return fail(ok.error());
-  }
-  latched_.store(DeviceFault::none);
-  start_reader();
   return {};
 }
 
-void HidOrientationSensor::start_reader() {
-  state_.store(DeviceState::inactive);
-  reader_ = std::jthread([this](const std::stop_token& stop) { run(stop); });
+DeviceCounters HidOrientationSensor::device_counters() const noexcept {
+  constexpr auto r = std::memory_order_relaxed;
+  DeviceCounters c;
+  c.transactions = counters_.reports.load(r);
+  c.bad_replies = counters_.short_reports.load(r) + counters_.bad_samples.load(r);
+  c.samples = counters_.samples.load(r);
+  return c;
 }
 
-void HidOrientationSensor::stop_reader() noexcept {
-  if (reader_.joinable()) {
-    reader_.request_stop();
-    reader_.join();
-  }
-}
-
-void HidOrientationSensor::run(const std::stop_token& stop) noexcept {
+void HidOrientationSensor::run_reader(const std::stop_token& stop) noexcept {
   constexpr auto relaxed = std::memory_order_relaxed;
-  feed_.start(clock_.now_s(), period_s_);
   const int timeout_ms = std::max(1, static_cast<int>(std::lround(options_.read_timeout_s * 1e3)));
   hid::OrientationReading reading;
   while (!stop.stop_requested()) {
     const int n = device_->read_report(buffer_, timeout_ms);
     if (n < 0) {
-      latched_.store(DeviceFault::link_lost);
-      state_.store(DeviceState::fault);
+      latch(DeviceFault::link_lost, "a read failed: the device went away (reconnect())");
       return;
     }
     if (n == 0) {
       continue;
     }
-    const double t_s = clock_.now_s();
+    const double t_s = clock().now_s();
     counters_.reports.fetch_add(1, relaxed);
     const std::span<const std::uint8_t> report(
         buffer_.data(), std::min(buffer_.size(), static_cast<std::size_t>(n)));
@@ -206,39 +186,9 @@ void HidOrientationSensor::run(const std::stop_token& stop) noexcept {
         raw[4 * k + b] = static_cast<std::uint8_t>((v >> (8 * b)) & 0xFFU);
       }
     }
-    feed_.publish(t_s, r, std::nullopt, raw);
+    feed().publish(t_s, r, std::nullopt, raw);
     counters_.samples.fetch_add(1, relaxed);
   }
-}
-
-std::optional<OrientationSample> HidOrientationSensor::read() noexcept {
-  if (fault() != DeviceFault::none) {
-    return std::nullopt;
-  }
-  return feed_.newest();
-}
-
-DeviceFault HidOrientationSensor::fault() const noexcept {
-  const DeviceFault f = latched_.load(std::memory_order_acquire);
-  if (f != DeviceFault::none) {
-    return f;
-  }
-  if (state_.load(std::memory_order_relaxed) == DeviceState::reconnecting) {
-    return DeviceFault::link_lost;
-  }
-  return stale() ? DeviceFault::timeout : DeviceFault::none;
-}
-
-bool HidOrientationSensor::stale() const noexcept {
-  return feed_.stale(clock_.now_s());
-}
-
-std::optional<double> HidOrientationSensor::age_s() const noexcept {
-  return feed_.age_s(clock_.now_s());
-}
-
-std::optional<OrientationSample> HidOrientationSensor::newest() const noexcept {
-  return feed_.newest();
 }
 
 HidSensorCounters HidOrientationSensor::counters() const noexcept {
@@ -246,10 +196,6 @@ HidSensorCounters HidOrientationSensor::counters() const noexcept {
   return {counters_.reports.load(r),       counters_.other_reports.load(r),
           counters_.short_reports.load(r), counters_.bad_samples.load(r),
           counters_.not_ready.load(r),     counters_.samples.load(r)};
-}
-
-DeviceState HidOrientationSensor::state() const noexcept {
-  return state_.load(std::memory_order_relaxed);
 }
 
 }  // namespace swingspin::drivers

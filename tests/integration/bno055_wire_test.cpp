@@ -395,6 +395,46 @@ TEST(Bno055Wire, AnAxisRemapIsWrittenToTheChipAndTheOutputIsInTheRemappedFrame) 
   EXPECT_EQ(w.sensor->fault(), DeviceFault::none);
 }
 
+TEST(Bno055Wire, InTheChipsOwnAxesTheOutputIsTheSameWhateverThePlacement) {
+  // The chip strapped the same way, configured with the identity remap
+  // (P1) on one run and with P6 and another remap on the next: read in the
+  // chip's own axes (Bno055OutputAxes::chip), all three report the same
+  // orientation, the remapped ones are turned back by the driver; read as
+  // the chip reports them, they differ by the remap.
+  const JointAngles pose_angles{30.0 * kDeg, -45.0 * kDeg, 20.0 * kDeg};
+  std::vector<Rotation> chip_axes;
+  std::vector<Rotation> as_reported;
+  for (const AxisRemap remap : {placement_remap(Placement::p1), placement_remap(Placement::p6),
+                                *drivers::bno055::parse_axis_remap("y,z,x")}) {
+    for (const drivers::Bno055OutputAxes axes :
+         {drivers::Bno055OutputAxes::chip, drivers::Bno055OutputAxes::remapped}) {
+      BnoOnWire w;
+      sim::SimConfig sim_config;
+      sim_config.initial_angles_rad = pose_angles;  // still
+      ASSERT_NO_FATAL_FAILURE(w.start(sim_config));
+      Bno055Options o;
+      o.axis_remap = remap;
+      o.output_axes = axes;
+      o.mode = drivers::Bno055FusionMode::imu;
+      ASSERT_NO_FATAL_FAILURE(w.open(o));
+      const std::optional<OrientationSample> s = w.sample_after(w.clock.now_s());
+      ASSERT_TRUE(s.has_value()) << "no sample";
+      (axes == drivers::Bno055OutputAxes::chip ? chip_axes : as_reported).push_back(s->q_world_imu);
+    }
+  }
+  ASSERT_EQ(chip_axes.size(), 3U);
+  for (std::size_t k = 1; k < 3; ++k) {
+    // Two still samples, each within the flicker tolerance of the truth.
+    EXPECT_LT(chip_axes[k].angular_distance_rad(chip_axes[0]), 2.0 * kStillTolerance_rad)
+        << "remap " << k << ": " << chip_axes[k].angular_distance_rad(chip_axes[0]) / kDeg
+        << " deg from the chip read with the identity remap";
+    EXPECT_GT(as_reported[k].angular_distance_rad(as_reported[0]), 90.0 * kDeg)
+        << "remap " << k << " as reported is another frame";
+  }
+  EXPECT_LT(as_reported[0].angular_distance_rad(chip_axes[0]), 2.0 * kStillTolerance_rad)
+      << "with the identity remap both are the chip's axes";
+}
+
 TEST(Bno055Wire, BusOverRunsAreRetriedAndCountedAndTheSamplesKeepComing) {
   BnoOnWire w;
   sim::wire::Bno055DeviceConfig c;

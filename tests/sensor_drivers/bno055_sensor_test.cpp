@@ -5,6 +5,7 @@
 // Time is a GatedClock, so the reader thread runs in lockstep with the test.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,8 +14,10 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <unistd.h>
+#include <Eigen/Geometry>
 
 #include "gated_clock.hpp"
 #include "scripted_chip.hpp"
@@ -116,6 +119,70 @@ TEST(Bno055Sensor, ImuModeAndARemapAreWrittenAsConfigured) {
   const std::vector<Bytes> r = h.chip.requests();
   EXPECT_EQ(r[5], (Bytes{0xAA, 0x00, 0x41, 0x02, 0x21, 0x04}));  // Table 3-8, P0
   EXPECT_EQ(r[7], (Bytes{0xAA, 0x00, 0x3D, 0x01, 0x08}));        // IMU
+}
+
+TEST(Bno055Sensor, ChipAxesTurnTheRemappedOutputBackIntoTheChipsOwnAxes) {
+  // Remap "y,z,x": the reported X' is the chip's y, Y' its z, Z' its x
+  // (section 3.4). The scripted chip reports a fused orientation Q of the
+  // remapped frame: 60 deg about Z'.
+  const auto remap = drivers::bno055::parse_axis_remap("y,z,x");
+  ASSERT_TRUE(remap.has_value()) << remap.error().message;
+  const std::array<std::int16_t, 4> raw = {14189, 0, 0, 8192};
+  const Eigen::Quaterniond q_raw(14189.0 / 16384.0, 0.0, 0.0, 8192.0 / 16384.0);
+  const Rotation q_world_remapped = Rotation::from_unit(q_raw.normalized());
+  std::optional<OrientationSample> as_reported;
+  std::optional<OrientationSample> in_chip_axes;
+  for (const drivers::Bno055OutputAxes axes :
+       {drivers::Bno055OutputAxes::remapped, drivers::Bno055OutputAxes::chip}) {
+    Harness h;
+    h.chip.poll = poll_block(raw);
+    Bno055Options o;
+    o.axis_remap = *remap;
+    o.output_axes = axes;
+    h.open(o);
+    ASSERT_TRUE(h.clock.run_until(h.clock.now_s() + 0.05));
+    (axes == drivers::Bno055OutputAxes::chip ? in_chip_axes : as_reported) = h.sensor->read();
+  }
+  ASSERT_TRUE(as_reported.has_value());
+  ASSERT_TRUE(in_chip_axes.has_value());
+  EXPECT_LT(as_reported->q_world_imu.angular_distance_rad(q_world_remapped), 1e-3)
+      << "the default is what the chip reports";
+  // From first principles: a chip axis seen in the world is the same
+  // vector whichever frame carries it. The chip's x is Z' = (0, 0, 1) in
+  // remapped coordinates, its y is X', its z is Y'.
+  const std::array<std::pair<Eigen::Vector3d, Eigen::Vector3d>, 3> chip_axis_in_remapped = {{
+      {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()},
+      {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX()},
+      {Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY()},
+  }};
+  for (const auto& [in_chip, in_remapped] : chip_axis_in_remapped) {
+    EXPECT_LT((in_chip_axes->q_world_imu * in_chip - q_world_remapped * in_remapped).norm(), 1e-3)
+        << in_chip.transpose();
+  }
+  // And as the matrix whose columns are the remapped axes in chip
+  // coordinates: q_world_chip = q_world_remapped * M^-1.
+  Eigen::Matrix3d m;
+  m << 0, 0, 1,  //
+      1, 0, 0,   //
+      0, 1, 0;
+  const Result<Rotation> q_chip_remapped = Rotation::from_matrix(m);
+  ASSERT_TRUE(q_chip_remapped.has_value()) << q_chip_remapped.error().message;
+  EXPECT_LT(
+      in_chip_axes->q_world_imu.angular_distance_rad(q_world_remapped * q_chip_remapped->inverse()),
+      1e-3);
+}
+
+TEST(Bno055Sensor, ChipAxesWithTheIdentityRemapChangeNothing) {
+  Harness h;
+  h.chip.poll = poll_block({14189, 0, 0, 8192});
+  Bno055Options o;
+  o.output_axes = drivers::Bno055OutputAxes::chip;
+  h.open(o);
+  ASSERT_TRUE(h.clock.run_until(h.clock.now_s() + 0.05));
+  const std::optional<OrientationSample> s = h.sensor->read();
+  ASSERT_TRUE(s.has_value());
+  EXPECT_NEAR(s->q_world_imu.w(), std::cos(M_PI / 6.0), 1e-4);
+  EXPECT_NEAR(s->q_world_imu.z(), std::sin(M_PI / 6.0), 1e-4);
 }
 
 TEST(Bno055Sensor, AWrongChipIdIsAClearError) {
@@ -469,6 +536,53 @@ TEST(Bno055Sensor, AChipThatLeftFusionIsFlaggedAfterThreePolls) {
   ASSERT_TRUE(h.clock.released([&] { return h.sensor->reconnect(); }).ok());
   EXPECT_EQ(h.opens, 2);
   EXPECT_NE(h.sensor->fault(), DeviceFault::device_error);
+}
+
+TEST(Bno055Sensor, ClearFaultSetsAResetChipUpAgainOnTheSameStream) {
+  Harness h;
+  h.open();
+  ASSERT_TRUE(h.clock.run_until(h.clock.now_s() + 0.05));
+  h.chip.poll = poll_block({0, 0, 0, 0}, 0x00, /*sys_status=*/0);  // reset: CONFIG, idle
+  EXPECT_FALSE(h.clock.run_until(h.clock.now_s() + 0.05, 0.001, h.faulted()));
+  ASSERT_EQ(h.sensor->fault(), DeviceFault::device_error);
+  const DeviceStatus faulted = h.sensor->status();
+  EXPECT_EQ(faulted.state, DeviceState::fault);
+  EXPECT_NE(faulted.last_error.find("left its fusion mode"), std::string::npos)
+      << faulted.last_error;
+  EXPECT_NE(faulted.name.find("bno055 on memory"), std::string::npos) << faulted.name;
+  h.chip.poll = poll_block({16384, 0, 0, 0});
+  const std::size_t before = h.chip.log.size();
+  ASSERT_TRUE(h.sensor->clear_fault().ok());  // the reader has stopped: nothing to release
+  EXPECT_EQ(h.opens, 1) << "the same stream";
+  EXPECT_EQ(h.chip.log[before].second, (Bytes{0xAA, 0x01, 0x00, 0x01})) << "setup runs again";
+  ASSERT_TRUE(h.clock.settle());
+  ASSERT_TRUE(h.clock.run_until(h.clock.now_s() + 0.05));
+  EXPECT_EQ(h.sensor->fault(), DeviceFault::none);
+  EXPECT_TRUE(h.sensor->read().has_value());
+  const DeviceStatus st = h.sensor->status();
+  EXPECT_EQ(st.state, DeviceState::inactive);
+  EXPECT_TRUE(st.last_error.empty()) << st.last_error;
+  EXPECT_GT(st.counters.samples, 0U);
+  EXPECT_EQ(st.counters.samples, h.sensor->counters().samples);
+  // Nothing latched: nothing to do.
+  EXPECT_TRUE(h.sensor->clear_fault().ok());
+}
+
+TEST(Bno055Sensor, ClearFaultOnALostLinkSaysReconnectAndRecoverReconnects) {
+  Harness h;
+  h.open();
+  h.stream->link_lost = true;
+  EXPECT_FALSE(h.clock.run_until(h.clock.now_s() + 0.02, 0.001, h.faulted()));
+  const Status cleared = h.sensor->clear_fault();
+  ASSERT_FALSE(cleared.ok());
+  EXPECT_EQ(cleared.error().code, ErrorCode::invalid_state);
+  EXPECT_NE(cleared.error().message.find("reconnect()"), std::string::npos);
+  EXPECT_EQ(h.opens, 1);
+  OrientationSensor& seam = *h.sensor;
+  ASSERT_TRUE(seam.recover().ok());
+  EXPECT_EQ(h.opens, 2);
+  EXPECT_EQ(seam.state(), DeviceState::inactive);
+  EXPECT_EQ(seam.status().counters.reconnects, 1U);
 }
 
 TEST(Bno055Sensor, ALostLinkLatchesLinkLostAndReconnectRecovers) {

@@ -257,14 +257,29 @@ TEST(HidOrientationSensor, AnUnpluggedDeviceIsLinkLostAndReconnectRecovers) {
       h.clock.run_until(0.1, 0.001, [&] { return h.sensor->state() == DeviceState::fault; }));
   EXPECT_EQ(h.sensor->fault(), DeviceFault::link_lost);
   EXPECT_FALSE(h.sensor->read().has_value());
+  const DeviceStatus lost = h.sensor->status();
+  EXPECT_EQ(lost.state, DeviceState::fault);
+  EXPECT_NE(lost.last_error.find("the device went away"), std::string::npos) << lost.last_error;
+  // Only a lost link latches: clear_fault() cannot help, and says so.
+  const Status cleared = h.sensor->clear_fault();
+  ASSERT_FALSE(cleared.ok());
+  EXPECT_EQ(cleared.error().code, ErrorCode::invalid_state);
+  EXPECT_EQ(h.rec.opens, 1);
   h.rec.unplugged = false;
-  ASSERT_TRUE(h.sensor->reconnect().ok());
+  OrientationSensor& seam = *h.sensor;
+  ASSERT_TRUE(seam.recover().ok());  // a reconnect, as the state says
   EXPECT_EQ(h.rec.opens, 2);
   ASSERT_TRUE(h.clock.settle());
   h.windows_stream(h.clock.now_s() + 0.001, 0.016, 3);
   ASSERT_TRUE(h.clock.run_until(h.clock.now_s() + 0.02));
   EXPECT_EQ(h.sensor->fault(), DeviceFault::none);
   EXPECT_TRUE(h.sensor->read().has_value());
+  const DeviceStatus back = seam.status();
+  EXPECT_EQ(back.counters.reconnects, 1U);
+  EXPECT_TRUE(back.last_error.empty()) << back.last_error;
+  EXPECT_EQ(back.counters.samples, h.sensor->counters().samples);
+  EXPECT_TRUE(seam.recover().ok()) << "streaming: nothing to do";
+  EXPECT_EQ(h.rec.opens, 2);
 }
 
 TEST(HidOrientationSensor, ADescriptorWithoutOrientationIsRefusedNamingWhy) {

@@ -30,6 +30,7 @@
 #include "swingspin/core/seams.hpp"
 #include "swingspin/drivers/hid_descriptor.hpp"
 #include "swingspin/drivers/sensor_reader.hpp"
+#include "swingspin/drivers/threaded_sensor.hpp"
 
 namespace swingspin::drivers {
 
@@ -122,15 +123,19 @@ struct HidSensorCounters {
 /// quaternion (x, y, z, w scaled by the unit exponent, normalised; a zero or
 /// garbage one, norm outside 1 +- 0.05, is counted and skipped; reports
 /// whose Sensor State is not ready are counted and skipped) and publishes
-/// it with t_s = the clock's time at arrival. Staleness and the fault rules
-/// are those of Bno055Sensor (sensor_reader.hpp): fault() is link_lost once
-/// a read fails (the reader stops), else timeout while stale(), else none;
-/// read() gives the newest sample only while fault() is none.
+/// it with t_s = the clock's time at arrival. Staleness, the fault rules and
+/// the lifecycle face are ThreadedSensor's (threaded_sensor.hpp): fault() is
+/// link_lost once a read fails (the reader stops), else timeout while
+/// stale(), else none; read() gives the newest sample only while fault() is
+/// none. Only a lost link latches, so clear_fault() has nothing to clear
+/// (reconnect() reopens the device, parses its descriptor again and
+/// restarts the reader).
 ///
-/// Threading and execution context as Bno055Sensor: read(), fault(),
+/// Threading and execution context as ThreadedSensor: read(), fault(),
 /// stale(), age_s(), newest(), counters() are real-time safe from any
-/// thread; reconnect() and the destructor are setup-time, from one thread.
-class HidOrientationSensor final : public OrientationSensor {
+/// thread; reconnect(), status() and the destructor are setup-time, from
+/// one thread.
+class HidOrientationSensor final : public ThreadedSensor {
  public:
   /// not_found when the descriptor has no orientation quaternion (with the
   /// parser's detail); parse errors name the descriptor byte.
@@ -143,42 +148,26 @@ class HidOrientationSensor final : public OrientationSensor {
   HidOrientationSensor(HidOrientationSensor&&) = delete;
   HidOrientationSensor& operator=(HidOrientationSensor&&) = delete;
 
-  [[nodiscard]] std::optional<OrientationSample> read() noexcept override;
-  [[nodiscard]] DeviceFault fault() const noexcept override;
-  [[nodiscard]] bool stale() const noexcept;
-  [[nodiscard]] std::optional<double> age_s() const noexcept;
-  [[nodiscard]] std::optional<OrientationSample> newest() const noexcept;
   [[nodiscard]] HidSensorCounters counters() const noexcept;
-  [[nodiscard]] DeviceState state() const noexcept;
-  /// The sample period the staleness rule uses (from the options or the
-  /// device's Report Interval). Setup-time (after open or reconnect).
-  [[nodiscard]] double period_s() const noexcept { return period_s_; }
+  /// The sample period the staleness rule uses (period_s(): from the
+  /// options or the device's Report Interval) is set at open and reconnect.
   [[nodiscard]] const hid::OrientationLayout& layout() const noexcept { return layout_; }
-  [[nodiscard]] const std::string& name() const noexcept { return name_; }
-
-  /// Stops the reader, reopens the device, parses its descriptor again and
-  /// restarts the reader; the link_lost fault clears on success.
-  Status reconnect();
 
  private:
   HidOrientationSensor(std::unique_ptr<HidDevice> device, HidDeviceOpener reopen, Clock& clock,
                        const HidSensorOptions& options);
-  Status configure();
-  void start_reader();
-  void stop_reader() noexcept;
-  void run(const std::stop_token& stop) noexcept;
+  void run_reader(const std::stop_token& stop) noexcept override;
+  Status reopen() override;
+  /// Parses the descriptor, sizes the report buffer, sets the period.
+  Status reconfigure() override;
+  [[nodiscard]] DeviceCounters device_counters() const noexcept override;
+  [[nodiscard]] bool has_link() const noexcept override { return device_ != nullptr; }
 
   std::unique_ptr<HidDevice> device_;
   HidDeviceOpener reopen_;
-  Clock& clock_;
   HidSensorOptions options_;
-  std::string name_;
   hid::OrientationLayout layout_;
-  std::vector<std::uint8_t> buffer_;  ///< one report, sized at configure()
-  double period_s_ = 0.1;
-  OrientationFeed feed_;
-  std::atomic<DeviceFault> latched_{DeviceFault::none};
-  std::atomic<DeviceState> state_{DeviceState::unconfigured};
+  std::vector<std::uint8_t> buffer_;  ///< one report, sized at reconfigure()
   struct AtomicCounters {
     std::atomic<std::uint64_t> reports{0};
     std::atomic<std::uint64_t> other_reports{0};
@@ -187,7 +176,6 @@ class HidOrientationSensor final : public OrientationSensor {
     std::atomic<std::uint64_t> not_ready{0};
     std::atomic<std::uint64_t> samples{0};
   } counters_;
-  std::jthread reader_;  ///< last: stopped and joined before the rest goes
 };
 
 }  // namespace swingspin::drivers
