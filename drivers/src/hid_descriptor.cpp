@@ -456,17 +456,17 @@ Result<OrientationLayout> find_orientation_layout(const ReportDescriptor& d) {
   for (std::size_t k = 0; k < 4; ++k) {
     const ReportField& f = *values[k].second;
     if (f.report_id != first.report_id) {
-      return Error{ErrorCode::out_of_range,
+      return Error{ErrorCode::unsupported,
                    where + ": the quaternion values are split over reports " +
                        std::to_string(first.report_id) + " and " + std::to_string(f.report_id)};
     }
     if (f.bit_size > 32) {
-      return Error{ErrorCode::out_of_range, where + ": quaternion values of " +
-                                                std::to_string(f.bit_size) +
-                                                " bits (at most 32 supported)"};
+      return Error{ErrorCode::unsupported, where + ": quaternion values of " +
+                                               std::to_string(f.bit_size) +
+                                               " bits (at most 32 supported)"};
     }
     if (f.unit_exponent != first.unit_exponent) {
-      return Error{ErrorCode::out_of_range,
+      return Error{ErrorCode::unsupported,
                    where + ": the quaternion values have different unit exponents"};
     }
     layout.quaternion_xyzw[k] = values[k].first;

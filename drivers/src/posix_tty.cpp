@@ -312,7 +312,7 @@ Result<std::unique_ptr<SerialPort>> open_posix_tty(const std::string& name,
   speed_t speed = B0;
   const bool have_speed = baud_constant(baud, speed);
   if (!have_speed && !is_pty) {
-    return Error{ErrorCode::out_of_range,
+    return Error{ErrorCode::unsupported,
                  "serial: baud " + std::to_string(baud) + " for " + what +
                      " has no termios constant (the posix-tty backend takes 50 ... 4000000 in "
                      "the standard steps); use the libserialport backend for custom rates"};
