@@ -298,8 +298,11 @@ void ServoLink::note_failure(DeviceFault fault) noexcept {
   if (consecutive_failures_ >= options_.failure_threshold &&
       (state_ == DeviceState::inactive || state_ == DeviceState::active)) {
     const std::string_view why = to_string(fault);
-    set_error("%s: %d transactions in a row failed every attempt (the last: %.*s); fault latched",
-              name_.c_str(), consecutive_failures_, static_cast<int>(why.size()), why.data());
+    set_error("%s: %d transactions in a row failed every attempt (the last: %.*s); fault latched%s",
+              name_.c_str(), consecutive_failures_, static_cast<int>(why.size()), why.data(),
+              fault == DeviceFault::bad_reply
+                  ? ": the replies failed their checks (line noise, or another baud rate)"
+                  : "");
     enter_fault(fault);
   }
 }

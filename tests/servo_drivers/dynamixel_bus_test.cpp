@@ -530,6 +530,9 @@ TEST_F(DynamixelBusTest, AStatusFromAnIdNotAskedIsABadReply) {
   EXPECT_EQ(bus->counters().crc_errors, 0U);
   EXPECT_EQ(bus->state(), DeviceState::fault);
   EXPECT_EQ(bus->fault(), DeviceFault::bad_reply);
+  EXPECT_NE(bus->last_error().find("the replies failed their checks (line noise"),
+            std::string_view::npos)
+      << bus->last_error();
 }
 
 TEST_F(DynamixelBusTest, TruncatedRepliesTimeOutAndLatchAtTheThreshold) {
