@@ -264,6 +264,7 @@ Status BridgeBus::handshake(const std::string& where) {
     }
     if (a != Attempt::ok) {
       last_step = "Hello";
+      ++link_.counters().failed_transactions;
       continue;
     }
     awaiting_hello_ = false;
@@ -308,7 +309,6 @@ Status BridgeBus::handshake(const std::string& where) {
   if (a == Attempt::link_lost) {
     return probe_error(ErrorCode::io, where + ": the link was lost during the Hello handshake");
   }
-  ++link_.counters().failed_transactions;
   return probe_error(error_code_of(a),
                      where + " did not answer " + last_step + " (" + describe(a) + ", for " +
                          format_seconds(options_.boot_wait_s) + " s and at least " +
@@ -432,11 +432,11 @@ Attempt BridgeBus::request(std::uint8_t type, std::uint8_t reply_type,
   });
 }
 
-Attempt BridgeBus::wait_for(std::uint8_t type, std::uint8_t ack_type, std::uint8_t ack_seq,
-                            double timeout_s) noexcept {
-  want_type_ = type;
-  want_ack_type_ = ack_type;
-  want_seq_ = ack_seq;
+Attempt BridgeBus::wait_for(std::uint8_t frame_type, std::uint8_t acked_type,
+                            std::uint8_t acked_seq, double timeout_s) noexcept {
+  want_type_ = frame_type;
+  want_ack_type_ = acked_type;
+  want_seq_ = acked_seq;
   got_ = false;
   const Attempt a = frames_.wait_until(got_, timeout_s);
   want_type_ = 0;

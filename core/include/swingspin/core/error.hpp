@@ -24,7 +24,7 @@ enum class ErrorCode : std::uint8_t {
   reflection = 5,      ///< two frames differ in handedness: no rotation maps one onto the other
   unknown_axis = 6,    ///< a frame axis name other than F1, F2, F3
   not_unit = 7,        ///< a rotation quaternion that is not unit within tolerance
-  duplicate_name = 8,  ///< a name given twice where names must be unique (boxes)
+  duplicate_name = 8,  ///< a name or id given twice where it must be unique (boxes, servo channels)
   not_found = 9,       ///< a name that does not exist
   not_rotation = 10,   ///< a matrix that is not a proper rotation
   out_of_range = 11,   ///< a value outside its allowed range (limits, config)

@@ -25,8 +25,7 @@
 #include "swingspin/core/result.hpp"
 #include "swingspin/core/rotation.hpp"
 
-namespace swingspin::drivers {
-namespace bno055 {
+namespace swingspin::drivers::bno055 {
 
 // Register map, page 0 (section 4.2, Table 4-2) ----------------------------
 namespace reg {
@@ -293,6 +292,4 @@ Result<CalibrationProfile> load_calibration_file(const std::filesystem::path& pa
 Status save_calibration_file(const std::filesystem::path& path, const CalibrationProfile& profile,
                              const std::optional<CalibrationStatus>& status_at_save);
 
-}  // namespace bno055
-
-}  // namespace swingspin::drivers
+}  // namespace swingspin::drivers::bno055

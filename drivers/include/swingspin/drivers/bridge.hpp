@@ -246,9 +246,9 @@ class BridgeBus final : public ServoBus, private BridgeFrameSink {
   /// A request answered by a frame of `reply_type` (Hello, Status), in one
   /// ServoLink transaction.
   Attempt request(std::uint8_t type, std::uint8_t reply_type, std::size_t reply_bytes) noexcept;
-  /// Waits (up to timeout_s) for a frame of `type` (an Ack of
-  /// (`ack_type`, `ack_seq`) when type is kAck).
-  Attempt wait_for(std::uint8_t type, std::uint8_t ack_type, std::uint8_t ack_seq,
+  /// Waits (up to timeout_s) for a frame of `frame_type` (an Ack of the
+  /// command (`acked_type`, `acked_seq`) when that is kAck).
+  Attempt wait_for(std::uint8_t frame_type, std::uint8_t acked_type, std::uint8_t acked_seq,
                    double timeout_s) noexcept;
   void on_frame(const bridge::Frame& frame) noexcept override;
   void handle_ack(const bridge::Ack& ack) noexcept;
