@@ -4,10 +4,20 @@
 #include <ostream>
 #include <string>
 
-#include "frames_json.hpp"
+#include "swingspin/core/angles.hpp"
+#include "swingspin/core/frame_solve.hpp"
+#include "swingspin/json/core_json.hpp"
+#include "swingspin/json/parse_json.hpp"
 
 namespace swingspin::cli {
 namespace {
+
+using nlohmann::json;
+using swingspin::json::expect_object;
+using swingspin::json::frame_from_json;
+using swingspin::json::framed_vector_from_json;
+using swingspin::json::rotation_from_json;
+using swingspin::json::vector_from_json;
 
 Result<json> rotate(const json& req) {
   if (auto s = expect_object(req, {"rotation", "framed_vector", "center"}, ""); !s) {
@@ -37,7 +47,7 @@ Result<json> rotate(const json& req) {
   if (!out.L.allFinite() || !out.E.allFinite() || !out.F.matrix().allFinite()) {
     return Error{ErrorCode::non_finite, "the rotated framed vector overflows"};
   }
-  return json{{"framed_vector", to_json(out)}};
+  return json{{"framed_vector", swingspin::json::framed_vector_json(out)}};
 }
 
 Result<json> ratio_of(const json& req) {
@@ -63,18 +73,19 @@ Result<json> ratio_of(const json& req) {
   if (!std::isfinite(t.tensor)) {
     return Error{ErrorCode::non_finite, "the tensor of the ratio overflows"};
   }
-  json out{
-      {"quaternion", to_json(*q)}, {"tensor", t.tensor}, {"angle_deg", rad_to_deg(t.angle_rad)}};
+  json out{{"quaternion", swingspin::json::quaternion_json(*q)},
+           {"tensor", t.tensor},
+           {"angle_deg", rad_to_deg(t.angle_rad)}};
   if (t.unit_vector) {
-    out["axis"] = to_json(*t.unit_vector);
+    out["axis"] = swingspin::json::vector_json(*t.unit_vector);
   }
   return out;
 }
 
 json split_to_json(const Rotation& r, const SwingSpin& s, const FramesOptions& options) {
-  return json{{"rotation", to_json(r)},
-              {"swing", swing_to_json(s)},
-              {"spin", spin_to_json(s)},
+  return json{{"rotation", swingspin::json::rotation_json(r)},
+              {"swing", swingspin::json::swing_json(s)},
+              {"spin", swingspin::json::spin_json(s)},
               {"kind", std::string(to_string(classify(s, options.kind_tolerance_rad)))}};
 }
 
@@ -133,11 +144,11 @@ Result<json> solve_of(const json& req, const FramesOptions& options) {
   json out = split_to_json(solution->rotation, solution->swing_spin, options);
   out["angle_deg"] = rad_to_deg(solution->rotation.angle_rad());
   if (auto axis = solution->rotation.axis()) {
-    out["axis"] = to_json(*axis);
+    out["axis"] = swingspin::json::vector_json(*axis);
   }
   out["exact"] = solution->exact;
   out["residual_rms"] = solution->residual_rms;
-  out["intermediate"] = to_json(solution->intermediate);
+  out["intermediate"] = swingspin::json::frame_json(solution->intermediate);
   return out;
 }
 

@@ -1,15 +1,15 @@
-#include "frames_json.hpp"
+#include "swingspin/json/parse_json.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-namespace swingspin::cli {
+#include "swingspin/core/angles.hpp"
+
+namespace swingspin::json {
 namespace {
 
-double clean(double v) {
-  return v == 0.0 ? 0.0 : v;
-}
+using nlohmann::json;
 
 std::string name(std::string_view where, std::string_view field) {
   if (where.empty()) {
@@ -172,42 +172,4 @@ Result<FramedVector> framed_vector_from_json(const json& j, std::string_view whe
   return fv;
 }
 
-json to_json(const Eigen::Vector3d& v) {
-  return json::array({clean(v.x()), clean(v.y()), clean(v.z())});
-}
-
-json to_json(const Quaternion& q) {
-  return json::array({clean(q.w()), clean(q.x()), clean(q.y()), clean(q.z())});
-}
-
-json to_json(const Rotation& r) {
-  return to_json(r.canonical().quaternion());
-}
-
-json to_json(const Frame& f) {
-  return json{{"F1", to_json(f.F1)}, {"F2", to_json(f.F2)}, {"F3", to_json(f.F3)}};
-}
-
-json to_json(const FramedVector& fv) {
-  return json{{"L", to_json(fv.L)},
-              {"E", to_json(fv.E)},
-              {"F1", to_json(fv.F.F1)},
-              {"F2", to_json(fv.F.F2)},
-              {"F3", to_json(fv.F.F3)}};
-}
-
-json swing_to_json(const SwingSpin& s) {
-  json out{{"quaternion", to_json(s.swing)}, {"angle_deg", clean(rad_to_deg(s.swing_angle_rad))}};
-  if (s.swing_axis) {
-    out["axis"] = to_json(*s.swing_axis);
-  }
-  return out;
-}
-
-json spin_to_json(const SwingSpin& s) {
-  return json{{"quaternion", to_json(s.spin)},
-              {"axis", to_json(s.axis_to)},
-              {"angle_deg", clean(rad_to_deg(s.spin_angle_rad))}};
-}
-
-}  // namespace swingspin::cli
+}  // namespace swingspin::json
