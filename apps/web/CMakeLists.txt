@@ -83,12 +83,12 @@ add_library(swingspin_web STATIC
   src/assets.cpp
   src/event_stream.cpp
   src/listen_address.cpp
-  src/sample_json.cpp
+  src/publisher.cpp
   src/web_view.cpp
   ${generated_assets})
 add_library(swingspin::web ALIAS swingspin_web)
 target_include_directories(swingspin_web PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(swingspin_web
-  PUBLIC swingspin::core nlohmann_json::nlohmann_json
+  PUBLIC swingspin::core swingspin::json nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::CPP_HTTPLIB Threads::Threads)
 swingspin_target_defaults(swingspin_web)

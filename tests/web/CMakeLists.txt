@@ -5,9 +5,9 @@
 swingspin_gtest(web_tests
   event_stream_test.cpp
   listen_address_test.cpp
-  sample_json_test.cpp
+  publisher_test.cpp
   web_view_test.cpp)
-target_link_libraries(web_tests PRIVATE swingspin::web PkgConfig::CPP_HTTPLIB)
+target_link_libraries(web_tests PRIVATE swingspin::web swingspin::json PkgConfig::CPP_HTTPLIB)
 target_compile_definitions(web_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The commands that serve the view (`demo --web`, `readout --web`), the

@@ -39,7 +39,7 @@ function rig() {
   return { clock, sources, seen, stream };
 }
 
-const sample = (t_s, extra = {}) => JSON.stringify({ schema: 1, t_s, source: 'sim', ...extra });
+const sample = (t_s, extra = {}) => JSON.stringify({ schema: 2, t_s, source: 'sim', ...extra });
 
 test('connecting until the stream opens, then stale until a sample comes', () => {
   const { stream, sources } = rig();
@@ -128,7 +128,7 @@ test('samples of another schema or not JSON are counted and not shown', () => {
   stream.open();
   sources[0].opened();
   sources[0].message('not json');
-  sources[0].message(JSON.stringify({ schema: 2, t_s: 1 }));
+  sources[0].message(JSON.stringify({ schema: 1, t_s: 1 }));
   sources[0].message('null');
   assert.equal(stream.rejected, 3);
   assert.equal(stream.latest, null);

@@ -94,8 +94,9 @@ if [[ -n $url ]]; then
   n=$(wc -l < "$tmp/demo_events")
   # Progress at up to 60 a second while the arm moves: well over 20 in 3 s.
   check "demo --web: samples stream while the arm moves ($n in 3 s)" test "$n" -gt 20
-  check "demo --web: every sample is schema 1 from the simulated rig, calibrated" \
-    test "$(jq -s 'map(select(.schema == 1 and .source == "simulated rig" and .calibrated))
+  check "demo --web: every sample is schema 2 from the simulated rig, calibrated" \
+    test "$(jq -s 'map(select(.schema == 2 and .source == "rig" and
+                              .source_description == "simulated rig" and .calibrated))
                    | length' "$tmp/demo_events")" -eq "$n"
   check "demo --web: the samples' rig time only increases" \
     test "$(jq -s '[.[].t_s] as $t | [range(1; $t | length) | select($t[.] < $t[. - 1])]
@@ -104,7 +105,7 @@ if [[ -n $url ]]; then
     wait_for "$tmp/demo.out" '"event":"loop"' 30
   status=$(curl -s --max-time 3 "${url}status")
   check "demo --web: /status after the demo ($status)" \
-    test "$(jq -r '.schema' <<< "$status")" = 1
+    test "$(jq -r '.schema' <<< "$status")" = 2
   # The last pose stays on the page: the axial angle near -90 (Codman's end).
   events "$url" 1.5 "$tmp/demo_last"
   check "demo --web: the page shows Codman's end pose (axial about -90 deg)" \

@@ -22,7 +22,7 @@
 #include <thread>
 
 #include "swingspin/core/readout.hpp"
-#include "swingspin/web/sample_json.hpp"
+#include "swingspin/json/sample_json.hpp"
 #include "swingspin/web/web_view.hpp"
 
 namespace {
@@ -122,8 +122,9 @@ int main(int argc, char** argv) {
   std::signal(SIGUSR1, on_pause);
   std::cout << "web_test_server: serving " << (*view)->url() << std::endl;
 
-  swingspin::web::SampleContext context;
-  context.source = "synthetic Codman sequence";
+  swingspin::json::SampleInfo info;
+  info.source = "replay";
+  info.source_description = "synthetic Codman sequence";
   swingspin::ReadoutPipeline pipeline;
   pipeline.set_mounting(swingspin::SensorMounting{});  // the sensor is the humerus
   const auto t0 = std::chrono::steady_clock::now();
@@ -140,7 +141,7 @@ int main(int argc, char** argv) {
     input.t_s = t_s;
     input.q_world_imu = codman(t_s);
     const swingspin::AnatomicalReadout r = pipeline.update(input);
-    const nlohmann::json sample = swingspin::web::sample_json(t_s, r, context);
+    const nlohmann::json sample = swingspin::json::sample_json(t_s, r, info);
     (*view)->publish(sample);
     if (log) {
       log << sample.dump() << '\n' << std::flush;

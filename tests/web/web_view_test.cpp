@@ -299,7 +299,7 @@ TEST(WebViewPage, StatusCountsPublishedSamples) {
   const json status = json::parse(res->body);
   EXPECT_EQ(status["published"], 2);
   EXPECT_EQ(status["viewers"], 0);
-  EXPECT_EQ(status["schema"], 1);
+  EXPECT_EQ(status["schema"], 2);  // the sample's (docs/JSON.md)
 }
 
 // --- the event stream ---------------------------------------------------

@@ -57,7 +57,7 @@ export class Panel {
     const q = sample.q_thorax_humerus;
     el.quaternion.textContent = Array.isArray(q) ? q.map((v) => formatNumber(v, 3)).join(', ') : '—';
     el.helical.textContent = sample.helical ? `${formatDeg(sample.helical.angle_deg)}°` : '—';
-    el.source.textContent = sample.source || '—';
+    el.source.textContent = sample.source_description || sample.source || '—';
     el.time.textContent = Number.isFinite(sample.t_s) ? `${sample.t_s.toFixed(2)} s` : '—';
     el.rate.textContent = `${rateHz} samples/s`;
     el.calibrated.textContent = sample.calibrated ? 'yes' : 'no (nominal mounting)';

@@ -18,7 +18,7 @@
 export const STALE_AFTER_MS = 500;
 export const SILENT_AFTER_MS = 3000;
 export const REOPEN_AFTER_MS = 1500;
-export const SAMPLE_SCHEMA = 1;
+export const SAMPLE_SCHEMA = 2;
 
 // EventSource.readyState values (HTML, section 9.2.2).
 const CONNECTING = 0;

@@ -10,10 +10,10 @@
 #include <utility>
 #include <vector>
 
+#include "swingspin/json/sample_json.hpp"
 #include "swingspin/web/assets.hpp"
 #include "swingspin/web/event_stream.hpp"
 #include "swingspin/web/listen_address.hpp"
-#include "swingspin/web/sample_json.hpp"
 
 // After Eigen (through sample_json.hpp): httplib.h brings in <resolv.h>,
 // whose `_res` macro breaks Eigen's parameters of that name.
@@ -169,7 +169,7 @@ void WebView::Impl::serve_status(httplib::Response& res) const {
                   {"published", s.published},
                   {"dropped", s.dropped},
                   {"connections", s.connections},
-                  {"schema", kSampleSchema}};
+                  {"schema", swingspin::json::kSchema}};
   common_headers(res);
   res.set_header("Cache-Control", "no-store");
   res.set_content(j.dump() + "\n", "application/json");

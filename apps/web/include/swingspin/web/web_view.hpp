@@ -1,6 +1,7 @@
 // The browser view of the rig: a read-only HTTP server that serves the
-// page (built into the program, assets.hpp) and streams samples
-// (sample_json.hpp) to every page that is open.
+// page (built into the program, assets.hpp) and streams samples (the
+// readout sample of swingspin/json/sample_json.hpp, schema 2) to every
+// page that is open.
 //
 //   GET /         the page (index.html), and its files and libraries
 //   GET /events   text/event-stream: "retry: 1000", the latest sample at
