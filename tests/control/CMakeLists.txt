@@ -9,6 +9,6 @@ swingspin_gtest(control_tests
   rt_loop_test.cpp
   chain_test.cpp)
 target_link_libraries(control_tests PRIVATE
-  swingspin::session swingspin::core swingspin::sim swingspin::drivers swingspin::rigfile
+  swingspin::rig swingspin::core swingspin::sim swingspin::drivers swingspin::rigfile
   swingspin::sequence swingspin_allocation_counter)
 target_compile_definitions(control_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "control_fixtures.hpp"
-#include "rig_session.hpp"
 #include "swingspin/core/controller.hpp"
 #include "swingspin/core/planner.hpp"
+#include "swingspin/rig/session.hpp"
 #include "swingspin/sequence/sequence.hpp"
 
 namespace swingspin::control_test {
@@ -25,9 +25,9 @@ namespace {
 
 constexpr double kPeriod = 0.01;  // 100 Hz, the hobby servos' rate
 
-const std::array<const char*, 5> kSequences = {
-    "sequences/codman.seq", "sequences/circumduction.seq", "sequences/diadochal.seq",
-    "sequences/pure_spin.seq", "sequences/two_paths.seq"};
+const std::array<const char*, 6> kSequences = {
+    "sequences/codman.seq",    "sequences/circumduction.seq", "sequences/diadochal.seq",
+    "sequences/pure_spin.seq", "sequences/two_paths.seq",     "sequences/flexion.seq"};
 
 Eigen::Vector3d long_axis(const Eigen::Matrix3d& q_thorax_humerus) {
   return q_thorax_humerus.col(1);  // humerus Y in thorax coordinates
@@ -39,10 +39,10 @@ Rotation rotation_of(const Eigen::Matrix3d& m) {
   return r ? *r : Rotation::identity();
 }
 
-std::unique_ptr<app::RigSession> open_session(const RigDescription& rig) {
-  app::SessionOptions so;
+std::unique_ptr<swingspin::rig::RigSession> open_session(const RigDescription& rig) {
+  swingspin::rig::SessionOptions so;
   so.rate_hz = 100.0;
-  auto s = app::RigSession::open_simulated(rig, so);
+  auto s = swingspin::rig::RigSession::open_simulated(rig, so);
   if (!s) {
     ADD_FAILURE() << "open_simulated: " << s.error().message;
     return nullptr;
@@ -54,7 +54,7 @@ TEST(Chain, CodmansParadoxLeavesTheArmHangingTurnedMinus90DegAboutItsLongAxis) {
   const RigDescription rig = load_rig(kGimbalRig);
   auto session = open_session(rig);
   ASSERT_NE(session, nullptr);
-  app::RigSession& s = *session;
+  swingspin::rig::RigSession& s = *session;
   const Eigen::Matrix3d start = s.measured_orientation().matrix();
   auto seq =
       sequence::load_sequence_file(source_path("sequences/codman.seq"), s.measured_orientation());
@@ -255,7 +255,7 @@ TEST(Chain, AMoveTheRigCannotMakeIsAnErrorAndTheRigDoesNotMove) {
     const RigDescription rig = load_rig(c.rig);
     auto session = open_session(rig);
     ASSERT_NE(session, nullptr);
-    app::RigSession& s = *session;
+    swingspin::rig::RigSession& s = *session;
     auto pre = s.move_to(rotation_of(isb_matrix(45, 45, 0)), PlanMode::swing_then_spin);
     ASSERT_TRUE(pre.has_value()) << pre.error().message;
     const JointAngles before = s.measured_angles_rad();
@@ -301,7 +301,7 @@ TEST(Chain, AMoveWhileTheStopIsLatchedIsAnErrorThatSaysSoAndNothingMoves) {
   const RigDescription rig = load_rig(kGimbalRig);
   auto session = open_session(rig);
   ASSERT_NE(session, nullptr);
-  app::RigSession& s = *session;
+  swingspin::rig::RigSession& s = *session;
   auto pre = s.move_to(rotation_of(isb_matrix(90, 45, 0)), PlanMode::swing_then_spin);
   ASSERT_TRUE(pre.has_value()) << pre.error().message;
   s.controller().request_stop();
@@ -323,7 +323,7 @@ TEST(Chain, RefusedSequenceMovesOnTheSecondRigLeaveTheSessionsRigStill) {
     SCOPED_TRACE(seq_path);
     auto session = open_session(rig);
     ASSERT_NE(session, nullptr);
-    app::RigSession& s = *session;
+    swingspin::rig::RigSession& s = *session;
     auto seq = sequence::load_sequence_file(source_path(seq_path), s.measured_orientation());
     ASSERT_TRUE(seq.has_value()) << seq.error().message;
     for (const sequence::Step& step : seq->steps) {
@@ -377,7 +377,7 @@ TEST(Chain, BothRigsReachIsbTargetsWithinOneDegree) {
     SCOPED_TRACE(c.rig);
     auto session = open_session(load_rig(c.rig));
     ASSERT_NE(session, nullptr);
-    app::RigSession& s = *session;
+    swingspin::rig::RigSession& s = *session;
     for (const auto& a : c.isb_deg) {
       const Eigen::Matrix3d target = isb_matrix(a[0], a[1], a[2]);
       for (const PlanMode mode : {PlanMode::swing_then_spin, PlanMode::joint}) {

@@ -9,6 +9,6 @@ swingspin_gtest(integration_tests
   wire_faults_test.cpp
   bno055_wire_test.cpp)
 target_link_libraries(integration_tests PRIVATE
-  swingspin::session swingspin::sim swingspin::drivers swingspin::rigfile swingspin::sequence
+  swingspin::rig swingspin::sim swingspin::drivers swingspin::rigfile swingspin::sequence
   swingspin_pty_interposer)
 target_compile_definitions(integration_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

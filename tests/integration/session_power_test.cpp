@@ -189,7 +189,7 @@ struct FakeRig {
   DeviceLog log;
   FakeBus* bus = nullptr;
   FakeEstop* estop = nullptr;
-  std::unique_ptr<app::RigSession> session;
+  std::unique_ptr<swingspin::rig::RigSession> session;
   std::string open_error;  ///< why open_hardware refused, when it did
 };
 
@@ -198,7 +198,7 @@ struct FakeRig {
 std::unique_ptr<FakeRig> open_fake_rig(bool feedback, bool estop_pressed = false) {
   auto f = std::make_unique<FakeRig>();
   f->rig = load_rig(feedback ? "rigs/gimbal_yxy_dynamixel.toml" : "rigs/gimbal_yxy_maestro.toml");
-  app::HardwareParts parts;
+  swingspin::rig::HardwareParts parts;
   auto bus = std::make_unique<FakeBus>(f->log, units_of(f->rig, {0.0, 0.0, 0.0}), feedback);
   auto estop = std::make_unique<FakeEstop>();
   f->bus = bus.get();
@@ -215,11 +215,11 @@ std::unique_ptr<FakeRig> open_fake_rig(bool feedback, bool estop_pressed = false
   }
   parts.reconnect = [raw]() { return raw->reconnect(); };
   parts.description = feedback ? "fake Dynamixel" : "fake Maestro";
-  app::SessionOptions so;
+  swingspin::rig::SessionOptions so;
   so.rate_hz = 100.0;
   so.settle_timeout_s = 0.3;
   so.power_on_settle_s = 0.02;
-  auto s = app::RigSession::open_hardware(
+  auto s = swingspin::rig::RigSession::open_hardware(
       f->rig, so, std::move(parts),
       feedback ? std::nullopt : std::optional<JointAngles>(JointAngles{0.0, 0.0, 0.0}));
   if (estop_pressed) {
@@ -259,7 +259,7 @@ TEST_P(SessionPower, EstopCutsThePowerAndRecoverPowersTheServosBeforeReactivatin
   const bool feedback = GetParam();
   auto f = open_fake_rig(feedback);
   ASSERT_NE(f, nullptr);
-  app::RigSession& s = *f->session;
+  swingspin::rig::RigSession& s = *f->session;
   EXPECT_THAT(f->log.events, ElementsAre("power on", "activate")) << "power before activation";
 
   const JointAngles first = small_step(f->rig, {0.0, 0.0, 0.0}, 0.1);
@@ -337,7 +337,7 @@ TEST_P(SessionPower, AFaultCutsThePowerAndRecoverRestoresItBeforeReactivating) {
   const bool feedback = GetParam();
   auto f = open_fake_rig(feedback);
   ASSERT_NE(f, nullptr);
-  app::RigSession& s = *f->session;
+  swingspin::rig::RigSession& s = *f->session;
   const JointAngles first = small_step(f->rig, {0.0, 0.0, 0.0}, 0.1);
   // One failed write mid-move (the bus itself stays Active): the
   // controller faults and the power goes off.
@@ -372,7 +372,7 @@ TEST_P(SessionPower, ABusFaultIsReconnectedPoweredAndReactivatedPowered) {
   const bool feedback = GetParam();
   auto f = open_fake_rig(feedback);
   ASSERT_NE(f, nullptr);
-  app::RigSession& s = *f->session;
+  swingspin::rig::RigSession& s = *f->session;
   const JointAngles first = small_step(f->rig, {0.0, 0.0, 0.0}, 0.1);
   f->bus->fail_writes = 1;
   f->bus->fault_on_failure = true;
@@ -398,7 +398,7 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   const bool feedback = GetParam();
   auto f = open_fake_rig(feedback);
   ASSERT_NE(f, nullptr);
-  app::RigSession& s = *f->session;
+  swingspin::rig::RigSession& s = *f->session;
   // Pressed, then the bus faults while the rig holds.
   f->estop->pressed = true;
   s.hold(0.03);
@@ -483,9 +483,9 @@ TEST_P(RequiredDevices, ARequiredEstopThatCannotBeOpenedRefusesTheSessionBeforeA
                              "\"\n\n[devices.estop]\nchip = \"gpiochip0\"\nline = \"" + kNoLine +
                              "\"\nrequired = true\n",
                          path);
-  app::BackendOptions b;
+  swingspin::rig::BackendOptions b;
   b.hardware = true;
-  auto s = app::open_session(rig, path, b, {});
+  auto s = swingspin::rig::open_session(rig, path, b, {});
   ASSERT_FALSE(s) << "hardware motion without the required e-stop: " << (*s)->backend_description();
   EXPECT_THAT(s.error().message, AllOf(HasSubstr("requires an e-stop"), HasSubstr("gpiochip0")))
       << s.error().message;
@@ -506,9 +506,9 @@ TEST_P(RequiredDevices, AnEstopNotRequiredIsNotedAndTheSessionOpens) {
                              "\"\n\n[devices.estop]\nchip = \"gpiochip0\"\nline = \"" + kNoLine +
                              "\"\nrequired = false\n",
                          path);
-  app::BackendOptions b;
+  swingspin::rig::BackendOptions b;
   b.hardware = true;
-  auto s = app::open_session(rig, path, b, {});
+  auto s = swingspin::rig::open_session(rig, path, b, {});
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_THAT((*s)->backend_description(), HasSubstr("no e-stop"));
   EXPECT_GT(bytes_to_servos(w), 0U);
@@ -525,9 +525,9 @@ TEST_P(RequiredDevices, APowerLineThatCannotBeOpenedRefusesTheSessionBeforeAnyBy
                              "\"\n\n[devices.power_enable]\nchip = \"gpiochip0\"\nline = \"" +
                              kNoLine + "\"\n",
                          path);
-  app::BackendOptions b;
+  swingspin::rig::BackendOptions b;
   b.hardware = true;
-  auto s = app::open_session(rig, path, b, {});
+  auto s = swingspin::rig::open_session(rig, path, b, {});
   ASSERT_FALSE(s) << "opened without its power line: " << (*s)->backend_description();
   EXPECT_THAT(s.error().message, HasSubstr("servo power enable")) << s.error().message;
   EXPECT_EQ(bytes_to_servos(w), 0U) << "a byte reached the servo controller";

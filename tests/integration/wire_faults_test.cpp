@@ -128,7 +128,7 @@ CorruptionRun run_codman_with_corruption(const RigDescription& rig) {
   writes->reserve(100000);
   const int baud = maestro ? 115200 : 57600;
   auto opener = recording_opener(w.link, baud, writes);
-  app::HardwareParts parts;
+  swingspin::rig::HardwareParts parts;
   if (maestro) {
     drivers::MaestroOptions mo;
     mo.framing.crc = true;
@@ -158,7 +158,7 @@ CorruptionRun run_codman_with_corruption(const RigDescription& rig) {
     parts.bus = std::move(bus).value();
   }
   parts.description = "corrupted line";
-  auto s = app::RigSession::open_hardware(
+  auto s = swingspin::rig::RigSession::open_hardware(
       rig, {}, std::move(parts),
       maestro ? std::optional<JointAngles>(JointAngles{0.0, 0.0, 0.0}) : std::nullopt);
   EXPECT_TRUE(s) << s.error().message;
@@ -230,11 +230,11 @@ TEST(WireFaults, ADisconnectMidMotionStopsItAndTheBusComesBackInactive) {
   const RigDescription rig = load_rig("rigs/gimbal_yxy_dynamixel.toml");
   LinkDir dir;
   WireRig w = start_wire_rig(rig, dir.file("servos"));
-  app::BackendOptions b;
+  swingspin::rig::BackendOptions b;
   b.port = w.link;
-  auto s = app::open_session(rig, "", b, {});
+  auto s = swingspin::rig::open_session(rig, "", b, {});
   ASSERT_TRUE(s) << s.error().message;
-  app::RigSession& session = **s;
+  swingspin::rig::RigSession& session = **s;
   // The link drops 0.15 s into a 90 deg elevation (about 0.35 s long at
   // the rig's speeds) and comes back 1.65 s later.
   const double t0 = w.server->now_s();

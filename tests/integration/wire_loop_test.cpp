@@ -19,8 +19,8 @@ using ::testing::HasSubstr;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 Rotation in_process_codman_end(const RigDescription& rig) {
-  app::SessionOptions so;
-  auto s = app::RigSession::open_simulated(rig, so);
+  swingspin::rig::SessionOptions so;
+  auto s = swingspin::rig::RigSession::open_simulated(rig, so);
   EXPECT_TRUE(s) << s.error().message;
   auto st = run_sequence(**s, "sequences/codman.seq", 0.2);
   EXPECT_TRUE(st) << st.error().message;
@@ -31,10 +31,10 @@ Rotation in_process_codman_end(const RigDescription& rig) {
 Rotation wire_codman_end(const RigDescription& rig, const std::string& description_has) {
   LinkDir dir;
   WireRig w = start_wire_rig(rig, dir.file("servos"));
-  app::SessionOptions so;
-  app::BackendOptions b;
+  swingspin::rig::SessionOptions so;
+  swingspin::rig::BackendOptions b;
   b.port = w.link;
-  auto s = app::open_session(rig, "", b, so);
+  auto s = swingspin::rig::open_session(rig, "", b, so);
   EXPECT_TRUE(s) << s.error().message;
   if (!s) {
     return Rotation::identity();

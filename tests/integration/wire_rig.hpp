@@ -12,8 +12,8 @@
 
 #include <unistd.h>
 
-#include "backend.hpp"
-#include "rig_session.hpp"
+#include "swingspin/rig/backend.hpp"
+#include "swingspin/rig/session.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 #include "swingspin/sequence/sequence.hpp"
 #include "swingspin/sim/wire/dynamixel_device.hpp"
@@ -94,7 +94,7 @@ inline WireRig start_wire_rig(const RigDescription& rig, const std::string& link
 
 /// The sequence's moves run one after another (its waits shortened to
 /// `wait_s`, which changes no end pose); the first error stops it.
-inline Status run_sequence(app::RigSession& s, const std::string& rel, double wait_s) {
+inline Status run_sequence(swingspin::rig::RigSession& s, const std::string& rel, double wait_s) {
   auto seq = sequence::load_sequence_file(source_path(rel), s.measured_orientation());
   if (!seq) {
     return seq.error();

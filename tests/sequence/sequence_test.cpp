@@ -241,6 +241,30 @@ TEST(ExampleSequences, PureSpinTurns60DegAndBackWithTheLongAxisFixed) {
   EXPECT_NEAR(isb.axial_rad, rad(60), 1e-9);  // internal
 }
 
+// Forward flexion (the simulated rig's `--motion flexion`): one pure swing
+// about thorax Z to the horizontal and back, the arm pointing forwards in
+// between, ISB plane 90 and elevation 90.
+TEST(ExampleSequences, FlexionSwingsTheArmForwardsToTheHorizontalAndBack) {
+  const Sequence s = load_example("flexion.seq");
+  EXPECT_EQ(s.name, "Forward flexion");
+  const std::vector<Step> m = moves_of(s);
+  ASSERT_EQ(m.size(), 3U);
+  expect_rotation(m[0].target, Matrix3d::Identity());
+  expect_rotation(m[1].target, rot_z(90));
+  expect_rotation(m[2].target, Matrix3d::Identity());
+  EXPECT_LE((arm_direction(m[1].target.matrix()) - Vector3d::UnitX()).norm(), kTol);
+  expect_pure_swing(m[0].target.matrix(), m[1].target.matrix());
+  expect_pure_swing(m[1].target.matrix(), m[2].target.matrix());
+  const IsbAngles isb = isb_from_rotation(m[1].target);
+  EXPECT_NEAR(isb.plane_rad, rad(90), 1e-9);
+  EXPECT_NEAR(isb.elevation_rad, rad(90), 1e-9);
+  double waited = 0.0;
+  for (const Step& step : s.steps) {
+    waited += step.kind == StepKind::wait ? step.wait_s : 0.0;
+  }
+  EXPECT_DOUBLE_EQ(waited, 3.0);
+}
+
 TEST(ExampleSequences, DiadochalTwoSwingsEqualOneSwingAndA45DegConjunctRotation) {
   const Sequence s = load_example("diadochal.seq");
   const std::vector<Step> m = moves_of(s);
@@ -282,8 +306,8 @@ TEST(ExampleSequences, TwoPathsReachTheSamePoseFourWays) {
 
 TEST(ExampleSequences, EveryExampleHasANameADescriptionLabelledMovesAndStartsAtHome) {
   const Rotation elsewhere = rotation_of(rot_y(30) * rot_x(-50) * rot_y(20));
-  for (const char* file :
-       {"codman.seq", "circumduction.seq", "pure_spin.seq", "diadochal.seq", "two_paths.seq"}) {
+  for (const char* file : {"codman.seq", "circumduction.seq", "pure_spin.seq", "diadochal.seq",
+                           "two_paths.seq", "flexion.seq"}) {
     SCOPED_TRACE(file);
     const Sequence s = load_example(file);
     EXPECT_FALSE(s.name.empty());

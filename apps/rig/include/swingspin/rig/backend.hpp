@@ -11,11 +11,11 @@
 #include <optional>
 #include <string>
 
-#include "rig_session.hpp"
 #include "swingspin/core/result.hpp"
 #include "swingspin/core/rig.hpp"
+#include "swingspin/rig/session.hpp"
 
-namespace swingspin::app {
+namespace swingspin::rig {
 
 struct BackendOptions {
   std::string port;       ///< servo controller port (overrides the rig file); implies hardware
@@ -37,4 +37,4 @@ Result<std::unique_ptr<RigSession>> open_session(const RigDescription& rig,
                                                  const BackendOptions& backend,
                                                  const SessionOptions& options);
 
-}  // namespace swingspin::app
+}  // namespace swingspin::rig

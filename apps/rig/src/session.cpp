@@ -1,4 +1,4 @@
-#include "rig_session.hpp"
+#include "swingspin/rig/session.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -8,7 +8,7 @@
 
 #include "swingspin/core/kinematics.hpp"
 
-namespace swingspin::app {
+namespace swingspin::rig {
 namespace {
 
 std::atomic<bool> g_stop_requested{false};  // NOLINT: set by the signal handler
@@ -272,14 +272,10 @@ Result<MoveResult> RigSession::move_to(const Rotation& target, PlanMode mode,
 Result<MoveResult> RigSession::move_to_timed(
     const Rotation& target, PlanMode mode,
     const std::function<void(const MoveProgress&)>& progress) {
-  PlanOptions po;
-  po.mode = mode;
-  po.period_s = 1.0 / options_.rate_hz;
-  auto plan = plan_motion(rig_, controller_->command_rad(), target, po);
-  if (!plan) {
-    return plan.error();
+  if (Status st = start_move(target, mode); !st) {
+    return st.error();
   }
-  return execute(*plan, target, progress);
+  return execute(target, progress);
 }
 
 Result<MoveResult> RigSession::move_joints(
@@ -288,15 +284,33 @@ Result<MoveResult> RigSession::move_joints(
   PlanOptions po;
   po.period_s = 1.0 / options_.rate_hz;
   auto plan = plan_joint_move(rig_, controller_->command_rad(), target_rad, po);
-  Result<MoveResult> result =
-      plan ? execute(*plan, plan->target(), progress) : Result<MoveResult>(plan.error());
+  Result<MoveResult> result = Error{ErrorCode::out_of_range, "not run"};
+  if (!plan) {
+    result = plan.error();
+  } else {
+    const Rotation target = plan->target();
+    Status loaded = load(std::move(plan).value());
+    result = loaded ? execute(target, progress) : Result<MoveResult>(loaded.error());
+  }
   wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   return result;
 }
 
-Result<MoveResult> RigSession::execute(const Plan& planned, const Rotation& target,
-                                       const std::function<void(const MoveProgress&)>& progress) {
-  const Plan* plan = &planned;
+Status RigSession::start_move(const Rotation& target, PlanMode mode) {
+  if (controller_->state() == ControllerState::moving) {
+    return Error{ErrorCode::out_of_range, "still moving: the last move has not ended"};
+  }
+  PlanOptions po;
+  po.mode = mode;
+  po.period_s = 1.0 / options_.rate_hz;
+  auto plan = plan_motion(rig_, controller_->command_rad(), target, po);
+  if (!plan) {
+    return plan.error();
+  }
+  return load(std::move(plan).value());
+}
+
+Status RigSession::load(Plan plan) {
   if (controller_->state() == ControllerState::stopped) {
     return Error{ErrorCode::out_of_range,
                  "the e-stop is latched: acknowledge it before moving (nothing moved)"};
@@ -305,10 +319,31 @@ Result<MoveResult> RigSession::execute(const Plan& planned, const Rotation& targ
     return Error{ErrorCode::out_of_range,
                  "the servos are not active: recover after the stop or fault (nothing moved)"};
   }
-  if (!controller_->load_plan(plan)) {
+  if (controller_->state() == ControllerState::moving) {
+    return Error{ErrorCode::out_of_range, "still moving: the last move has not ended"};
+  }
+  // Not moving: the controller holds no pointer into plan_ now.
+  plan_.emplace(std::move(plan));
+  if (!controller_->load_plan(&*plan_)) {
     return Error{ErrorCode::out_of_range, std::string("the controller refused the plan (") +
                                               std::string(to_string(controller_->fault())) + ")"};
   }
+  return {};
+}
+
+Rotation RigSession::commanded_orientation() const noexcept {
+  return forward_kinematics(mechanism_of(rig_), controller_->command_rad());
+}
+
+void RigSession::tick(std::size_t n) {
+  if (n > 0) {
+    run_ticks(n);
+  }
+}
+
+Result<MoveResult> RigSession::execute(const Rotation& target,
+                                       const std::function<void(const MoveProgress&)>& progress) {
+  const Plan* plan = &*plan_;
   MoveResult r;
   r.target = target;
   r.plan_duration_s = plan->duration_s();
@@ -408,4 +443,4 @@ void RigSession::hold(double seconds) {
   }
 }
 
-}  // namespace swingspin::app
+}  // namespace swingspin::rig

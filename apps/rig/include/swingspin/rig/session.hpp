@@ -4,11 +4,20 @@
 // same seams (open_hardware: a servo driver, and optionally the e-stop
 // input and the servo power-enable output), where the simulated devices on
 // pseudo-terminals count as hardware: the real drivers talk to them.
+// backend.hpp opens one from a rig file and the command line's choice.
+//
+// Two ways to move. move_to() / move_joints() plan, run the plan to its end
+// and wait for the servos to settle (the commands `drive` and `demo`).
+// start_move() plans and loads a move and returns at once; the caller then
+// runs the loop a few ticks at a time (tick()) and does its own work in
+// between (the simulated rig's sample source reads its sensors after every
+// tick), until move_done().
 //
 // Threading: single-threaded (the loop ticks on the caller's thread).
-// Setup and planning allocate; the tick lambda inside move_to() calls only
-// real-time-safe code (Controller::tick, the bus's write, the e-stop and
-// power-enable lines); progress is reported between bursts of ticks,
+// Setup and planning allocate; the tick (tick(), and the ticks inside
+// move_to() and hold()) calls only real-time-safe code (Controller::tick,
+// the bus's write, the e-stop and power-enable lines): no allocation, no
+// lock, no exception. Progress is reported between bursts of ticks,
 // outside the tick.
 #pragma once
 
@@ -22,7 +31,7 @@
 #include "swingspin/drivers/rt_loop.hpp"
 #include "swingspin/sim/sim_rig.hpp"
 
-namespace swingspin::app {
+namespace swingspin::rig {
 
 /// The devices of a hardware session (see open_hardware).
 struct HardwareParts {
@@ -94,6 +103,27 @@ class RigSession {
   /// Holds the pose for `seconds` of rig time.
   void hold(double seconds);
 
+  /// Plans a move from where the rig is commanded to `target` (checked
+  /// completely, as move_to) and loads it into the controller; it runs as
+  /// the loop ticks (tick()). Refused, with nothing changed, while a move
+  /// is running (out_of_range "still moving"), after a stop or a fault, or
+  /// when the controller refuses the plan. Setup-time (plans, allocates).
+  Status start_move(const Rotation& target, PlanMode mode);
+  /// Runs `n` ticks of the loop: rig time moves on n periods (the
+  /// simulated clock, or the wall clock on hardware). Real-time safe
+  /// inside; the Ctrl-C flag (install_stop_signals) latches the stop.
+  void tick(std::size_t n = 1);
+  /// No move is running (the last one ended, stopped or faulted).
+  [[nodiscard]] bool move_done() const noexcept { return controller_->plan_done(); }
+  /// The move loaded last (start_move, move_to, move_joints); null before.
+  [[nodiscard]] const Plan* plan() const noexcept { return plan_ ? &*plan_ : nullptr; }
+  /// Where the controller commands the arm (forward kinematics of the
+  /// command): the start of the next move.
+  [[nodiscard]] Rotation commanded_orientation() const noexcept;
+  /// The in-process simulated rig (its model, clock and sensors); null on
+  /// hardware.
+  [[nodiscard]] sim::SimRig* simulated_rig() noexcept { return sim_.get(); }
+
   [[nodiscard]] Rotation measured_orientation() const noexcept;
   [[nodiscard]] JointAngles measured_angles_rad() const noexcept;
   /// Rig time: the simulated clock, or on hardware seconds since open.
@@ -151,7 +181,9 @@ class RigSession {
   bool may_power() noexcept;
   void set_power(bool on) noexcept;
   Status start_controller(const JointAngles& start_rad);
-  Result<MoveResult> execute(const Plan& plan, const Rotation& target,
+  /// Loads `plan` (kept in plan_: the controller holds a pointer to it).
+  Status load(Plan plan);
+  Result<MoveResult> execute(const Rotation& target,
                              const std::function<void(const MoveProgress&)>& progress);
   Result<MoveResult> move_to_timed(const Rotation& target, PlanMode mode,
                                    const std::function<void(const MoveProgress&)>& progress);
@@ -167,6 +199,9 @@ class RigSession {
   double t_open_s_ = 0.0;  ///< hardware: the system clock when the session opened
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<drivers::RtLoop> loop_;
+  /// The plan the controller runs or ran last; replaced only while the
+  /// controller holds none (it is not moving).
+  std::optional<Plan> plan_;
   double wall_s_ = 0.0;
   /// The tick (or a failed start) switched the servo power off and it has
   /// not been switched on since: the bus must be re-activated after power.
@@ -174,4 +209,4 @@ class RigSession {
   drivers::RealtimeSetup realtime_;
 };
 
-}  // namespace swingspin::app
+}  // namespace swingspin::rig

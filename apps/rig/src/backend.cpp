@@ -1,4 +1,4 @@
-#include "backend.hpp"
+#include "swingspin/rig/backend.hpp"
 
 #include <cstdio>
 #include <memory>
@@ -11,7 +11,7 @@
 #include "swingspin/drivers/serial_port.hpp"
 #include "swingspin/rigfile/devices.hpp"
 
-namespace swingspin::app {
+namespace swingspin::rig {
 namespace {
 
 int default_baud(BusKind kind) {
@@ -207,4 +207,4 @@ Result<std::unique_ptr<RigSession>> open_session(const RigDescription& rig,
   return RigSession::open_hardware(rig, options, std::move(parts).value(), start);
 }
 
-}  // namespace swingspin::app
+}  // namespace swingspin::rig

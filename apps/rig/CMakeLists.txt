@@ -1,0 +1,45 @@
+# swingspin::rig: the rig as a library, for the command line and for any
+# other program (mirror mode, the Python bindings, a network stream): a
+# session on a rig (simulated in process, the simulated devices on
+# pseudo-terminals, hardware) opened from a rig file, with the device
+# assembly and the power and e-stop order; the sample sources (the
+# simulated rig, BNO055, HID, the firmware bridge, a recording) behind one
+# interface; the sample loop; the calibration procedure; the simulated
+# devices `swingspin sim` serves.
+add_library(swingspin_rig STATIC
+  src/backend.cpp
+  src/bno055_source.cpp
+  src/bridge_source.cpp
+  src/calibration.cpp
+  src/data.cpp
+  src/device_common.cpp
+  src/hid_source.cpp
+  src/motions.cpp
+  src/readout.cpp
+  src/replay_source.cpp
+  src/sample_loop.cpp
+  src/session.cpp
+  src/sim_devices.cpp
+  src/simulated_source.cpp
+  src/source.cpp
+  src/source_options.cpp
+  src/text.cpp)
+add_library(swingspin::rig ALIAS swingspin_rig)
+target_include_directories(swingspin_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(swingspin_rig PUBLIC
+  swingspin::core swingspin::sim swingspin::drivers swingspin::rigfile swingspin::sequence
+  swingspin::readout_io swingspin::json)
+# The shipped sequences (data.hpp) when the program is not installed.
+target_compile_definitions(swingspin_rig PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# `swingspin sim --firmware`: the firmware bridge on simavr, when built
+# (sim/firmware: libsimavr). The images are firmware_bridge's outputs.
+if(TARGET swingspin::firmware_sim)
+  target_link_libraries(swingspin_rig PRIVATE swingspin::firmware_sim)
+  target_compile_definitions(swingspin_rig PRIVATE
+    SWINGSPIN_HAVE_FIRMWARE_SIM=1
+    SWINGSPIN_FIRMWARE_ELF_328P="${PROJECT_BINARY_DIR}/firmware_bridge/bridge_328p.elf"
+    SWINGSPIN_FIRMWARE_ELF_2560="${PROJECT_BINARY_DIR}/firmware_bridge/bridge_2560.elf")
+else()
+  target_compile_definitions(swingspin_rig PRIVATE SWINGSPIN_HAVE_FIRMWARE_SIM=0)
+endif()
+swingspin_target_defaults(swingspin_rig)

@@ -1,0 +1,173 @@
+#include "swingspin/rig/bno055_source.hpp"
+
+#include <optional>
+#include <utility>
+
+#include "device_common.hpp"
+#include "swingspin/drivers/bno055.hpp"
+#include "swingspin/drivers/rt_loop.hpp"
+#include "swingspin/rig/text.hpp"
+
+namespace swingspin::rig {
+namespace {
+
+using detail::device_up;
+using detail::driver_detail;
+using detail::serial_opener;
+using detail::up_name;
+
+class Bno055Source final : public SampleSource {
+ public:
+  static Result<std::unique_ptr<SampleSource>> create(const std::string& port,
+                                                      const DeviceSourceOptions& o);
+
+  Status poll(std::vector<SourceSample>& out) override;
+  [[nodiscard]] SourceStatus status() const override;
+  [[nodiscard]] const std::string& description() const noexcept override { return description_; }
+  [[nodiscard]] SourceKind kind() const noexcept override { return SourceKind::bno055; }
+  [[nodiscard]] double nominal_rate_hz() const noexcept override {
+    return sensor_->options().sample_rate_hz;
+  }
+  [[nodiscard]] bool paced() const noexcept override { return true; }
+  [[nodiscard]] Eigen::Vector3d up_world() const noexcept override { return up_; }
+  [[nodiscard]] bool has_thorax_sensor() const noexcept override { return false; }
+  Status save_sensor_profile(const std::string& path) override;
+
+ private:
+  Bno055Source() = default;
+  // The clock first: the sensor's reader uses it until the sensor is gone.
+  drivers::SystemClock clock_;
+  std::unique_ptr<drivers::Bno055Sensor> sensor_;
+  std::string port_;
+  Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
+  /// q_chip_remapped^-1: turns a remapped sample back into the chip's axes.
+  Rotation q_remapped_chip_ = Rotation::identity();
+  std::optional<double> last_t_s_;
+  double next_reconnect_s_ = 0.0;
+  std::string reconnect_error_;
+  std::string description_;
+};
+
+Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& port,
+                                                           const DeviceSourceOptions& o) {
+  drivers::Bno055Options bo;
+  if (o.bno055_mode == "ndof") {
+    bo.mode = drivers::Bno055FusionMode::ndof;
+  } else if (o.bno055_mode == "imu") {
+    bo.mode = drivers::Bno055FusionMode::imu;
+  } else {
+    return Error{ErrorCode::out_of_range,
+                 "--bno055-mode " + o.bno055_mode + ": must be ndof or imu"};
+  }
+  if (!o.bno055_placement.empty()) {
+    auto remap = drivers::bno055::parse_axis_remap(o.bno055_placement);
+    if (!remap) {
+      return Error{ErrorCode::out_of_range,
+                   "--bno055-placement " + o.bno055_placement + ": " + remap.error().message};
+    }
+    bo.axis_remap = *remap;
+  }
+  if (!o.bno055_profile.empty()) {
+    bo.calibration_file = o.bno055_profile;
+  }
+  drivers::SerialOptions so;
+  so.port = port;
+  so.baud = o.baud != 0 ? o.baud : 115200;
+  const drivers::ByteStreamOpener opener = serial_opener(so);
+  auto stream = opener();
+  if (!stream) {
+    // The serial port's message names the port already.
+    return Error{stream.error().code, "BNO055: " + stream.error().message};
+  }
+  const std::string stream_name = (*stream)->name();
+  std::unique_ptr<Bno055Source> s(new Bno055Source());
+  auto sensor = drivers::Bno055Sensor::open(std::move(stream).value(), opener, s->clock_, bo);
+  if (!sensor) {
+    return Error{sensor.error().code,
+                 "BNO055 on " + port + ": " +
+                     driver_detail(sensor.error().message, "bno055 on " + stream_name)};
+  }
+  s->sensor_ = std::move(sensor).value();
+  s->port_ = port;
+  s->q_remapped_chip_ = drivers::bno055::remap_rotation(bo.axis_remap).inverse();
+  const bool simulated = drivers::is_pty_slave(port);
+  s->up_ = device_up(o, simulated);
+  s->description_ = "BNO055 on " + port + " (" + o.bno055_mode + ", " +
+                    format("%.0f Hz", bo.sample_rate_hz) + ", world " + up_name(s->up_) +
+                    (simulated && !o.up_world ? ": a simulated device" : "");
+  if (!o.bno055_placement.empty()) {
+    s->description_ += "; placement " + o.bno055_placement + " (remap " +
+                       drivers::bno055::format_axis_remap(bo.axis_remap) +
+                       "), read in the chip's own axes";
+  }
+  if (!o.bno055_profile.empty()) {
+    s->description_ += "; calibration profile restored from " + o.bno055_profile;
+  }
+  s->description_ += ")";
+  return std::unique_ptr<SampleSource>(std::move(s));
+}
+
+Status Bno055Source::save_sensor_profile(const std::string& path) {
+  const std::optional<drivers::bno055::CalibrationStatus> c = sensor_->calibration();
+  if (!c || c->sys < 3) {
+    return Error{
+        ErrorCode::out_of_range,
+        "BNO055 on " + port_ + ": calibration profile not saved to " + path +
+            (c ? format(": the chip is not fully calibrated yet (sys %u gyr %u acc %u mag %u; "
+                        "sys 3 is needed): keep it still, then turn it slowly about each axis "
+                        "and hold it in a few orientations",
+                        c->sys, c->gyr, c->acc, c->mag)
+               : std::string(": no calibration status read from the chip yet"))};
+  }
+  if (Status st = sensor_->save_calibration(path); !st) {
+    return Error{st.error().code,
+                 "BNO055 on " + port_ + ": " + driver_detail(st.error().message, sensor_->name())};
+  }
+  return {};
+}
+
+Status Bno055Source::poll(std::vector<SourceSample>& out) {
+  if (sensor_->fault() == DeviceFault::link_lost && clock_.now_s() >= next_reconnect_s_) {
+    // Setup-time, blocking for the reply timeouts: the display pauses.
+    Status st = sensor_->reconnect();
+    reconnect_error_ = st ? std::string() : st.error().message;
+    next_reconnect_s_ = clock_.now_s() + 1.0;
+  }
+  std::optional<OrientationSample> s = sensor_->read();
+  if (s && (!last_t_s_ || s->t_s != *last_t_s_)) {
+    last_t_s_ = s->t_s;
+    SourceSample o;
+    o.t_s = s->t_s;
+    o.q_world_imu = s->q_world_imu * q_remapped_chip_;  // the chip's own axes
+    o.sensor_calibration = s->calibration;
+    o.stale = false;  // read() gives no sample while stale
+    out.push_back(o);
+  }
+  return {};
+}
+
+SourceStatus Bno055Source::status() const {
+  SourceStatus st;
+  st.now_s = clock_.now_s();
+  st.age_s = sensor_->age_s();
+  st.stale = sensor_->stale();
+  st.fault = sensor_->fault();
+  st.fault_message = sensor_->fault_message();
+  if (!reconnect_error_.empty()) {
+    st.fault_message +=
+        (st.fault_message.empty() ? "" : "; ") + std::string("reconnecting: ") + reconnect_error_;
+  }
+  if (std::optional<drivers::bno055::CalibrationStatus> c = sensor_->calibration()) {
+    st.sensor_calibration = c->sys;
+    st.calibration_detail = format("sys %u gyr %u acc %u mag %u", c->sys, c->gyr, c->acc, c->mag);
+  }
+  return st;
+}
+}  // namespace
+
+Result<std::unique_ptr<SampleSource>> open_bno055_source(const std::string& port,
+                                                         const DeviceSourceOptions& options) {
+  return Bno055Source::create(port, options);
+}
+
+}  // namespace swingspin::rig

@@ -1,0 +1,155 @@
+// The device sources (BNO055, HID, the firmware bridge) and the choice of a
+// source from the command line's options: a simulated BNO055 on a
+// pseudo-terminal through the real driver, the errors naming the port, the
+// world's vertical, options that conflict.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "rig_test_support.hpp"
+#include "swingspin/core/readout.hpp"
+#include "swingspin/rig/bno055_source.hpp"
+#include "swingspin/rig/bridge_source.hpp"
+#include "swingspin/rig/device_source.hpp"
+#include "swingspin/rig/hid_source.hpp"
+#include "swingspin/rig/readout.hpp"
+#include "swingspin/rig/source_options.hpp"
+#include "swingspin/sim/sim_rig.hpp"
+#include "swingspin/sim/wire/bno055_device.hpp"
+#include "swingspin/sim/wire/wire_server.hpp"
+
+namespace swingspin::rig {
+namespace {
+
+using namespace test;  // NOLINT(google-build-using-namespace): the tests' helpers
+
+// --- devices -------------------------------------------------------------------------
+
+TEST(DeviceSources, AMissingSerialPortFailsNamingThePort) {
+  auto s = open_bno055_source("/dev/swingspin-no-such-port", {});
+  ASSERT_FALSE(s.has_value());
+  EXPECT_NE(s.error().message.find("/dev/swingspin-no-such-port"), std::string::npos)
+      << s.error().message;
+}
+
+// hidapi 0.13 crashes on paths that are not hidraw nodes: the driver opens
+// only what a fresh enumeration lists, so this is refused by name.
+TEST(DeviceSources, AHidPathThatIsNoSensorIsRefusedByName) {
+  auto s = open_hid_source("/dev/null", {});
+  ASSERT_FALSE(s.has_value());
+  EXPECT_NE(s.error().message.find("/dev/null"), std::string::npos) << s.error().message;
+}
+
+// The "Done when" chain in process: a simulated BNO055 speaking its UART
+// protocol on a pseudo-terminal, strapped on the rig's humerus; the real
+// driver reads it; the rig is moved to 90 deg of forward flexion.
+TEST(DeviceSources, ASimulatedBno055OnAPseudoTerminalShowsTheRigPose) {
+  const RigDescription rig = gimbal();
+  auto sim_rig = sim::SimRig::create(rig, {});
+  ASSERT_TRUE(sim_rig.has_value()) << sim_rig.error().message;
+  auto server = sim::wire::WireServer::create(std::move(sim_rig).value(), {});
+  ASSERT_TRUE(server.has_value()) << server.error().message;
+  sim::wire::WireServer& wire = **server;
+  auto device =
+      std::make_unique<sim::wire::Bno055Device>(wire.rig().imu(), sim::wire::Bno055DeviceConfig{});
+  auto id = wire.add_device(std::move(device));
+  ASSERT_TRUE(id.has_value()) << id.error().message;
+  // Forward flexion: Ry(90) Rx(-90) Ry(-90) = Rz(90).
+  wire.with_rig([&](sim::SimRig& r) {
+    std::array<double, 3> units{};
+    const std::array<double, 3> joints{90 * kDeg, -90 * kDeg, -90 * kDeg};
+    for (std::size_t j = 0; j < 3; ++j) {
+      units[j] = r.rig().joints[j].servo.to_units(joints[j]);
+    }
+    EXPECT_TRUE(r.bus().activate(units));
+    return 0;
+  });
+  ASSERT_TRUE(wire.start().ok());
+  auto source = open_bno055_source(wire.slave_path(*id), {});
+  ASSERT_TRUE(source.has_value()) << source.error().message;
+  EXPECT_EQ((*source)->up_world(), Eigen::Vector3d::UnitY());  // a pty: a simulated device
+  ReadoutPipeline pipeline(nominal_mounting(rig, (*source)->up_world(), false));
+  const Collected c = collect(**source, pipeline, 0.6);
+  const Rotation truth = wire.with_rig([](sim::SimRig& r) { return r.model().q_thorax_humerus(); });
+  wire.stop();
+  ASSERT_GT(c.samples.size(), 20U);
+  const AnatomicalReadout& last = c.readouts.back();
+  figure("readout.bno055_pty.error_deg", last.q_thorax_humerus.angular_distance_rad(truth) / kDeg,
+         "deg");
+  EXPECT_LT(last.q_thorax_humerus.angular_distance_rad(truth), 0.5 * kDeg);
+  const AnatomicalReadout rig_pose = anatomical_readout(truth);
+  EXPECT_NEAR(last.isb.plane_rad, rig_pose.isb.plane_rad, 0.5 * kDeg);
+  EXPECT_NEAR(last.isb.elevation_rad, rig_pose.isb.elevation_rad, 0.5 * kDeg);
+  // The hobby servos stop within their 5 us deadband (0.5 deg) of 90.
+  EXPECT_NEAR(last.isb.plane_rad, 90 * kDeg, 1.0 * kDeg);
+  EXPECT_NEAR(last.isb.elevation_rad, 90 * kDeg, 1.0 * kDeg);
+  EXPECT_FALSE((*source)->status().stale);
+  EXPECT_EQ((*source)->status().sensor_calibration.has_value(), true);
+}
+
+// --- the world, the options -----------------------------------------------------------
+
+TEST(SourceChoice, TheNominalThoraxCarriesItsVerticalOntoTheWorldsUp) {
+  const Rotation z_up = nominal_world_thorax(Eigen::Vector3d::UnitZ());
+  EXPECT_TRUE((z_up * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitZ(), 1e-12));
+  EXPECT_TRUE(nominal_world_thorax(Eigen::Vector3d::UnitY()).is_near(Rotation::identity(), 0.0));
+  auto up = parse_world_up("z");
+  ASSERT_TRUE(up.has_value());
+  ASSERT_TRUE(up->has_value());
+  EXPECT_EQ(**up, Eigen::Vector3d::UnitZ());
+  EXPECT_FALSE(parse_world_up("x").has_value());
+}
+
+// A BNO055 reports in a Z-up world: an arm hanging with the sensor at its
+// nominal mounting reads hanging through the Z-up nominal thorax.
+TEST(SourceChoice, AZUpWorldReadsTheHangingArmAsHanging) {
+  const RigDescription rig = gimbal();
+  const SensorMounting m = nominal_mounting(rig, Eigen::Vector3d::UnitZ(), false);
+  ReadoutPipeline pipeline(m);
+  const Rotation q_world_imu = m.q_world_thorax * rig.q_humerus_imu;  // hanging
+  const AnatomicalReadout r = pipeline.update({0.0, q_world_imu, std::nullopt});
+  EXPECT_LT(r.isb.elevation_rad, 1e-9);
+  EXPECT_EQ(r.isb.singularity, IsbSingularity::arm_at_side);
+}
+
+TEST(SourceChoice, ConflictingSourceOptionsAreNamed) {
+  SourceOptions o;
+  o.port = "/dev/ttyUSB0";
+  o.hid = "";
+  EXPECT_NE(conflicting_source_options(o).find("--port and --hid"), std::string::npos);
+  o.bridge_port = "/dev/ttyACM0";
+  EXPECT_NE(conflicting_source_options(o).find("--port, --hid and --bridge name three sensors"),
+            std::string::npos)
+      << conflicting_source_options(o);
+  o.hid.reset();
+  EXPECT_NE(conflicting_source_options(o).find("--port and --bridge name two sensors"),
+            std::string::npos);
+  o.bridge_port.clear();
+  o.sim_options_given = true;
+  EXPECT_NE(conflicting_source_options(o).find("do not apply"), std::string::npos);
+  o.port.clear();
+  EXPECT_TRUE(conflicting_source_options(o).empty());
+}
+
+TEST(SourceChoice, TheBridgeNeedsARigOnBridgeChannels) {
+  const RigDescription rig =
+      *rigfile::load_rig_file(std::string(SWINGSPIN_SOURCE_DIR) + "/rigs/gimbal_yxy_maestro.toml");
+  auto s = open_bridge_source(rig, "/dev/swingspin-no-such-port", {});
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error().code, ErrorCode::out_of_range);
+  EXPECT_NE(s.error().message.find("bridge_pwm"), std::string::npos) << s.error().message;
+}
+
+TEST(SourceChoice, AMissingBridgePortIsNamed) {
+  const RigDescription rig =
+      *rigfile::load_rig_file(std::string(SWINGSPIN_SOURCE_DIR) + "/rigs/gimbal_yxy.toml");
+  auto s = open_bridge_source(rig, "/dev/swingspin-no-such-port", {});
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("/dev/swingspin-no-such-port"), std::string::npos)
+      << s.error().message;
+}
+
+}  // namespace
+}  // namespace swingspin::rig
