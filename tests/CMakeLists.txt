@@ -28,21 +28,17 @@ swingspin_gtest(core_property_tests
   core/frame_solve_test.cpp)
 target_link_libraries(core_property_tests PRIVATE swingspin::core)
 
-# `swingspin frames` in process, and the binary through a pipe.
-swingspin_gtest(frames_cli_tests apps/frames_cli_test.cpp)
-target_link_libraries(frames_cli_tests PRIVATE swingspin::frames_cli)
-add_test(NAME frames_cli_e2e
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/frames_e2e.sh $<TARGET_FILE:swingspin>
-          ${PROJECT_SOURCE_DIR}/examples)
-
 add_subdirectory(support)     # shared test support: the allocation counter, the pty interposer
 add_subdirectory(control)     # controller tick, loop, the chain on the simulated rig
 add_subdirectory(kinematics)  # kinematics, ISB angles, planner
 add_subdirectory(rigfile)
 add_subdirectory(sequence)
 add_subdirectory(sim)
+add_subdirectory(json)        # the JSON encoder of the core's types
+add_subdirectory(rig)         # the rig layer: sessions, sources, the loop, calibration
+add_subdirectory(apps)        # the command line in process, and the binary end to end
 # Areas of the drivers issue and later, each in its own folder.
-foreach(area transport servo_drivers sensor_drivers sim_wire firmware readout readout_app web integration)
+foreach(area transport servo_drivers sensor_drivers sim_wire firmware readout web integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

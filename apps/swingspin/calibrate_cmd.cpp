@@ -3,304 +3,34 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
+#include <array>
+#include <optional>
 #include <string_view>
-#include <vector>
 
 #include <CLI/CLI.hpp>
 
-#include "readout_cmd.hpp"
-#include "report.hpp"
+#include "readout_loop.hpp"
+#include "source_cli.hpp"
 #include "swingspin/core/angles.hpp"
-#include "swingspin/drivers/rt_loop.hpp"
 #include "swingspin/readout_io/calibration_file.hpp"
+#include "swingspin/rig/text.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 
 namespace swingspin::app {
+
+using rig::CalibrationProcedure;
+using rig::conflicting_source_options;
+using rig::is_usage_error;
+using rig::kCalibrationInterrupted;
+using rig::open_source;
+using rig::resolve_source_options;
+using rig::run_calibration;
+using rig::SampleSource;
+using rig::SourceOptions;
+
+using rig::format;
+
 namespace {
-
-constexpr double kIdle_s = 0.005;  ///< between polls of a paced source
-
-const Error kInterrupted{ErrorCode::out_of_range, "interrupted"};
-
-/// A progress bar: redrawn in place on a terminal; elsewhere a line at
-/// each quarter.
-class Progress {
- public:
-  Progress(std::FILE* out, bool tty) : out_(out), tty_(tty) {}
-
-  void show(double fraction, const std::string& text) {
-    fraction = std::clamp(fraction, 0.0, 1.0);
-    const int width = 30;
-    const int filled = static_cast<int>(fraction * width);
-    const std::string bar = "[" + std::string(static_cast<std::size_t>(filled), '#') +
-                            std::string(static_cast<std::size_t>(width - filled), '-') + "]";
-    if (tty_) {
-      // At most about 20 redraws a second (a poll comes every few ms).
-      const double now = wall_.now_s();
-      if (shown_ && fraction < 1.0 && now - drawn_s_ < 0.05) {
-        return;
-      }
-      drawn_s_ = now;
-      std::fprintf(out_, "\r  %s %3.0f%%  %s\x1b[K", bar.c_str(), 100.0 * fraction, text.c_str());
-      std::fflush(out_);
-      shown_ = true;
-      return;
-    }
-    const int quarter = static_cast<int>(fraction * 4.0);
-    if (quarter > last_quarter_) {
-      last_quarter_ = quarter;
-      std::fprintf(out_, "  %s %3.0f%%  %s\n", bar.c_str(), 100.0 * fraction, text.c_str());
-      std::fflush(out_);
-    }
-  }
-  /// Ends the bar's line (before a message, or when done).
-  void end_line() {
-    if (tty_ && shown_) {
-      std::fputc('\n', out_);
-      shown_ = false;
-    }
-  }
-  void reset() { last_quarter_ = -1; }
-
- private:
-  std::FILE* out_;
-  bool tty_;
-  bool shown_ = false;
-  int last_quarter_ = -1;
-  drivers::SystemClock wall_;
-  double drawn_s_ = 0.0;
-};
-
-/// One poll; a paced source then gets a short rest.
-Status pump(SampleSource& source, std::vector<SourceSample>& batch) {
-  if (readout_stop_requested()) {
-    return kInterrupted;
-  }
-  batch.clear();
-  if (Status st = source.poll(batch); !st) {
-    return st;
-  }
-  if (batch.empty() && source.status().finished) {
-    return Error{ErrorCode::out_of_range, "the recording ended before the step was done"};
-  }
-  if (source.paced()) {
-    drivers::SystemClock wall;
-    wall.sleep_until(wall.now_s() + kIdle_s);
-  }
-  return {};
-}
-
-/// Waits `seconds` of wall time with a countdown, keeping the source read.
-Status countdown(SampleSource& source, double seconds, std::FILE* out) {
-  if (seconds <= 0.0) {
-    return {};
-  }
-  drivers::SystemClock wall;
-  const double end = wall.now_s() + seconds;
-  std::vector<SourceSample> batch;
-  int last = -1;
-  while (wall.now_s() < end) {
-    const int left = static_cast<int>(std::ceil(end - wall.now_s()));
-    if (left != last) {
-      std::fprintf(out, "  starting in %d ...\n", left);
-      std::fflush(out);
-      last = left;
-    }
-    if (readout_stop_requested()) {
-      return kInterrupted;
-    }
-    batch.clear();
-    if (Status st = source.poll(batch); !st) {
-      return st;
-    }
-    wall.sleep_until(wall.now_s() + kIdle_s);
-  }
-  return {};
-}
-
-/// Lets the simulated rig carry out an action to its end.
-Status perform_and_wait(SampleSource& source, RigAction action, double timeout_s) {
-  if (!source.performs_actions()) {
-    return {};
-  }
-  if (Status st = source.perform(action); !st) {
-    return st;
-  }
-  const double t0 = source.status().now_s;
-  std::vector<SourceSample> batch;
-  while (!source.action_done()) {
-    if (Status st = pump(source, batch); !st) {
-      return st;
-    }
-    if (source.status().now_s - t0 > timeout_s) {
-      return Error{ErrorCode::timeout, "the simulated rig did not finish its move"};
-    }
-  }
-  return {};
-}
-
-/// The rotation of the humerus sensor since `reference` (relative to the
-/// sternum sensor, when both are there).
-double turned_rad(const CalibrationSample& reference, const SourceSample& s) {
-  if (reference.q_world_thorax_imu && s.q_world_thorax_imu) {
-    const Rotation rel0 = reference.q_world_thorax_imu->inverse() * reference.q_world_imu;
-    const Rotation rel = s.q_world_thorax_imu->inverse() * s.q_world_imu;
-    return rel0.angular_distance_rad(rel);
-  }
-  return reference.q_world_imu.angular_distance_rad(s.q_world_imu);
-}
-
-Result<SegmentCalibration> static_step(SampleSource& source, const CalibrationProcedure& p,
-                                       std::FILE* out, std::size_t& restarts) {
-  std::fprintf(out,
-               "\nStep 1: the reference pose. Stand upright, let the arm hang at the side with the "
-               "palm facing in, and keep still for %.0f s.\n",
-               p.static_s);
-  if (source.performs_actions()) {
-    std::fprintf(out, "  (simulated rig: the model takes the pose itself)\n");
-  }
-  std::fflush(out);
-  if (Status st = perform_and_wait(source, RigAction::hold_reference, p.timeout_s); !st) {
-    return st.error();
-  }
-  if (Status st = countdown(source, p.countdown_s, out); !st) {
-    return st.error();
-  }
-  Progress bar(out, p.tty);
-  std::vector<CalibrationSample> window;
-  std::vector<SourceSample> batch;
-  const double t0 = source.status().now_s;
-  const bool thorax = source.has_thorax_sensor();
-  const double limit = p.core.max_deviation_rad;
-  for (;;) {
-    if (Status st = pump(source, batch); !st) {
-      bar.end_line();
-      return st.error();
-    }
-    for (const SourceSample& s : batch) {
-      if (thorax && !s.q_world_thorax_imu) {
-        continue;
-      }
-      if (!window.empty()) {
-        const CalibrationSample& first = window.front();
-        double moved = first.q_world_imu.angular_distance_rad(s.q_world_imu);
-        if (first.q_world_thorax_imu && s.q_world_thorax_imu) {
-          moved = std::max(moved,
-                           first.q_world_thorax_imu->angular_distance_rad(*s.q_world_thorax_imu));
-        }
-        if (moved > limit) {
-          bar.end_line();
-          std::fprintf(out,
-                       "  movement: a sensor turned %.1f deg from where the window began (the "
-                       "limit is %.1f): keep still; the window starts again\n",
-                       rad_to_deg(moved), rad_to_deg(limit));
-          std::fflush(out);
-          bar.reset();
-          ++restarts;
-          window.clear();
-        }
-      }
-      window.push_back({s.t_s, s.q_world_imu, s.q_world_thorax_imu});
-      const double held = window.back().t_s - window.front().t_s;
-      if (held < p.static_s || window.size() < p.core.min_samples) {
-        continue;
-      }
-      auto cal = calibrate_static(window, p.core);
-      bar.show(1.0, format("%.1f / %.1f s  keep still", held, p.static_s));
-      bar.end_line();
-      if (cal) {
-        std::fprintf(out, "  held still: %zu samples over %.2f s\n", window.size(), held);
-        return cal;
-      }
-      if (cal.error().code != ErrorCode::out_of_range ||
-          cal.error().message.find("moved") == std::string::npos) {
-        return cal.error();
-      }
-      std::fprintf(out, "  %s: keep still; the window starts again\n", cal.error().message.c_str());
-      bar.reset();
-      ++restarts;
-      window.clear();
-    }
-    if (!window.empty()) {
-      const double held = window.back().t_s - window.front().t_s;
-      bar.show(held / p.static_s, format("%.1f / %.1f s  keep still", held, p.static_s));
-    }
-    if (source.status().now_s - t0 > p.timeout_s) {
-      bar.end_line();
-      return Error{ErrorCode::out_of_range,
-                   format("the arm was not held still for %.1f s within %.0f s (the window "
-                          "started again %zu times)",
-                          p.static_s, p.timeout_s, restarts)};
-    }
-  }
-}
-
-Result<SegmentCalibration> flexion_step(SampleSource& source, const CalibrationProcedure& p,
-                                        const SegmentCalibration& still, std::FILE* out) {
-  std::fprintf(out,
-               "\nStep 2: the functional movement. From the reference pose, raise the straight arm "
-               "forwards in the sagittal plane (forward flexion) to about 90 deg, slowly, then "
-               "lower it back to the side.\n");
-  if (source.performs_actions()) {
-    std::fprintf(out, "  (simulated rig: the model makes the movement itself)\n");
-  }
-  std::fflush(out);
-  if (Status st = countdown(source, p.countdown_s, out); !st) {
-    return st.error();
-  }
-  if (source.performs_actions()) {
-    if (Status st = source.perform(RigAction::flexion); !st) {
-      return st.error();
-    }
-  }
-  const CalibrationSample reference{still.t_end_s, still.q_world_imu_static,
-                                    still.q_world_thorax_imu_static};
-  Progress bar(out, p.tty);
-  std::vector<CalibrationSample> movement;
-  std::vector<SourceSample> batch;
-  const double t0 = source.status().now_s;
-  const bool thorax = source.has_thorax_sensor();
-  double peak_rad = 0.0;
-  double now_rad = 0.0;
-  for (;;) {
-    if (Status st = pump(source, batch); !st) {
-      bar.end_line();
-      return st.error();
-    }
-    for (const SourceSample& s : batch) {
-      if (thorax && !s.q_world_thorax_imu) {
-        continue;
-      }
-      movement.push_back({s.t_s, s.q_world_imu, s.q_world_thorax_imu});
-      now_rad = turned_rad(reference, s);
-      peak_rad = std::max(peak_rad, now_rad);
-    }
-    const bool up = rad_to_deg(peak_rad) >= p.flexion_target_deg;
-    bar.show(rad_to_deg(peak_rad) / 90.0,
-             format("flexion %5.1f deg (highest %5.1f)%s", rad_to_deg(now_rad),
-                    rad_to_deg(peak_rad), up ? ": now lower the arm" : ""));
-    const bool done = source.performs_actions() ? source.action_done()
-                                                : up && rad_to_deg(now_rad) <= p.return_deg;
-    if (done) {
-      break;
-    }
-    if (source.status().now_s - t0 > p.timeout_s) {
-      if (peak_rad >= p.core.min_flexion_range_rad) {
-        break;  // enough of a movement to use
-      }
-      bar.end_line();
-      return Error{
-          ErrorCode::out_of_range,
-          format("the arm was raised only %.1f deg within %.0f s (at least %.0f needed)",
-                 rad_to_deg(peak_rad), p.timeout_s, rad_to_deg(p.core.min_flexion_range_rad))};
-    }
-  }
-  bar.end_line();
-  std::fprintf(out, "  movement: %zu samples, highest %.1f deg\n", movement.size(),
-               rad_to_deg(peak_rad));
-  return refine_with_flexion(still, movement, p.core);
-}
 
 std::string q_text(const Rotation& q) {
   const std::array<double, 4> c = q.canonical().wxyz();
@@ -317,35 +47,117 @@ std::string turn_text(const Rotation& r) {
 
 }  // namespace
 
-Result<CalibrationOutcome> run_calibration(SampleSource& source,
-                                           const CalibrationProcedure& procedure, std::FILE* out) {
-  CalibrationProcedure p = procedure;
-  p.core.up_world = source.up_world();
-  CalibrationOutcome outcome;
-  auto still = static_step(source, p, out, outcome.static_restarts);
-  if (!still) {
-    return still.error();
-  }
-  outcome.calibration = *still;
-  if (p.functional) {
-    auto refined = flexion_step(source, p, *still, out);
-    if (!refined) {
-      return refined.error();
+// --- the printer ---------------------------------------------------------------------
+
+void CalibrationPrinter::bar(double fraction, const std::string& text) {
+  fraction = std::clamp(fraction, 0.0, 1.0);
+  const int width = 30;
+  const int filled = static_cast<int>(fraction * width);
+  const std::string b = "[" + std::string(static_cast<std::size_t>(filled), '#') +
+                        std::string(static_cast<std::size_t>(width - filled), '-') + "]";
+  if (tty_) {
+    // At most about 20 redraws a second (a poll comes every few ms).
+    const double now = wall_.now_s();
+    if (shown_ && fraction < 1.0 && now - drawn_s_ < 0.05) {
+      return;
     }
-    outcome.calibration = *refined;
-    // Back to the reference pose, so the rig ends where it started.
-    if (Status st = perform_and_wait(source, RigAction::hold_reference, p.timeout_s); !st) {
-      return st.error();
-    }
+    drawn_s_ = now;
+    std::fprintf(out_, "\r  %s %3.0f%%  %s\x1b[K", b.c_str(), 100.0 * fraction, text.c_str());
+    std::fflush(out_);
+    shown_ = true;
+    return;
   }
-  if (std::optional<Rotation> truth = source.true_q_humerus_imu()) {
-    outcome.true_mounting_error_rad =
-        outcome.calibration.mounting.q_humerus_imu.angular_distance_rad(*truth);
+  const int quarter = static_cast<int>(fraction * 4.0);
+  if (quarter > last_quarter_) {
+    last_quarter_ = quarter;
+    std::fprintf(out_, "  %s %3.0f%%  %s\n", b.c_str(), 100.0 * fraction, text.c_str());
+    std::fflush(out_);
   }
-  return outcome;
 }
 
-std::string describe_calibration(const CalibrationOutcome& outcome,
+void CalibrationPrinter::end_line() {
+  if (tty_ && shown_) {
+    std::fputc('\n', out_);
+    shown_ = false;
+  }
+}
+
+void CalibrationPrinter::step_started(rig::CalibrationStep step,
+                                      const rig::CalibrationProcedure& procedure,
+                                      bool rig_performs) {
+  last_quarter_ = -1;
+  if (step == rig::CalibrationStep::reference_pose) {
+    std::fprintf(out_,
+                 "\nStep 1: the reference pose. Stand upright, let the arm hang at the side with "
+                 "the palm facing in, and keep still for %.0f s.\n",
+                 procedure.static_s);
+    if (rig_performs) {
+      std::fprintf(out_, "  (simulated rig: the model takes the pose itself)\n");
+    }
+  } else {
+    std::fprintf(out_,
+                 "\nStep 2: the functional movement. From the reference pose, raise the straight "
+                 "arm forwards in the sagittal plane (forward flexion) to about 90 deg, slowly, "
+                 "then lower it back to the side.\n");
+    if (rig_performs) {
+      std::fprintf(out_, "  (simulated rig: the model makes the movement itself)\n");
+    }
+  }
+  std::fflush(out_);
+}
+
+void CalibrationPrinter::countdown(int seconds_left) {
+  std::fprintf(out_, "  starting in %d ...\n", seconds_left);
+  std::fflush(out_);
+}
+
+void CalibrationPrinter::holding(double held_s, double static_s) {
+  bar(held_s / static_s, format("%.1f / %.1f s  keep still", held_s, static_s));
+}
+
+void CalibrationPrinter::sensor_moved(double moved_rad, double limit_rad) {
+  end_line();
+  std::fprintf(out_,
+               "  movement: a sensor turned %.1f deg from where the window began (the limit is "
+               "%.1f): keep still; the window starts again\n",
+               rad_to_deg(moved_rad), rad_to_deg(limit_rad));
+  std::fflush(out_);
+  last_quarter_ = -1;
+}
+
+void CalibrationPrinter::spread_too_large(const std::string& why) {
+  end_line();
+  std::fprintf(out_, "  %s: keep still; the window starts again\n", why.c_str());
+  last_quarter_ = -1;
+}
+
+void CalibrationPrinter::held_still(std::size_t samples, double held_s) {
+  end_line();
+  std::fprintf(out_, "  held still: %zu samples over %.2f s\n", samples, held_s);
+}
+
+void CalibrationPrinter::flexing(double now_rad, double peak_rad, bool raised) {
+  bar(rad_to_deg(peak_rad) / 90.0,
+      format("flexion %5.1f deg (highest %5.1f)%s", rad_to_deg(now_rad), rad_to_deg(peak_rad),
+             raised ? ": now lower the arm" : ""));
+}
+
+void CalibrationPrinter::movement_done(std::size_t samples, double peak_rad) {
+  end_line();
+  std::fprintf(out_, "  movement: %zu samples, highest %.1f deg\n", samples, rad_to_deg(peak_rad));
+}
+
+void CalibrationPrinter::step_finished(rig::CalibrationStep /*step*/) {
+  end_line();
+}
+
+bool CalibrationPrinter::stop_requested() {
+  return readout_stop_requested();
+}
+
+// --- the command ---------------------------------------------------------------------
+
+std::string describe_calibration(const rig::CalibrationOutcome& outcome,
                                  const Rotation& q_humerus_imu_nominal) {
   const SegmentCalibration& c = outcome.calibration;
   const CalibrationQuality& q = c.quality;
@@ -453,13 +265,13 @@ int run_calibrate(const CalibrateOptions& options) {
   p.timeout_s = options.timeout_s;
   p.functional = options.functional;
   p.core.q_humerus_imu_nominal = rig->q_humerus_imu;
-  p.tty = isatty(STDOUT_FILENO) == 1;
   install_readout_signals();
   std::printf("swingspin calibrate | %s\n", src.description().c_str());
   std::fflush(stdout);
-  auto outcome = run_calibration(src, p, stdout);
+  CalibrationPrinter printer(stdout, isatty(STDOUT_FILENO) == 1);
+  auto outcome = run_calibration(src, p, printer);
   if (!outcome) {
-    const bool interrupted = outcome.error().message == kInterrupted.message;
+    const bool interrupted = outcome.error().message == kCalibrationInterrupted;
     return fail(interrupted ? "interrupted: nothing saved" : outcome.error().message,
                 interrupted ? 130 : 1);
   }

@@ -1,33 +1,23 @@
 // `swingspin calibrate`: sensor-to-segment calibration of the sensor on the
-// upper arm (core/segment_calibration.hpp), walking a person through it:
-//  1. the static pose: "stand upright with the arm hanging at the side,
-//     palm facing in, and keep still", a countdown, then a window of
-//     --static-s seconds with a progress bar; the window starts again
-//     (and says so) whenever a sensor turns further than the stillness
-//     limit from where the window began, or the core finds its spread too
-//     large;
-//  2. with --functional, the movement: forward flexion in the sagittal
-//     plane to about 90 deg and back down, with its progress (the angle
-//     reached); the flexion axis fixes the heading, which the static pose
-//     cannot see;
-//  3. calibrate_static / refine_with_flexion, the mounting found and the
-//     quality figures printed, and the file saved (readout_io's
-//     save_calibration) for `swingspin readout --calibration FILE`.
-// On the simulated rig the model performs the pose and the movement itself
-// (SampleSource::perform), so the command runs end to end without a
-// person, and the mounting found is compared with the true (injected) one.
+// upper arm, walking a person through the rig layer's procedure
+// (swingspin/rig/calibration.hpp): the prompts ("stand upright with the arm
+// hanging at the side, palm facing in, and keep still"), the countdowns,
+// the progress bars (redrawn in place on a terminal, a line at each quarter
+// elsewhere), the report of the mounting found, and the file saved
+// (readout_io's save_calibration) for `swingspin readout --calibration
+// FILE`. On the simulated rig the model performs the pose and the movement
+// itself.
 //
 // Threading: single-threaded; not real-time (prompts, files).
 #pragma once
 
-#include <cstddef>
 #include <cstdio>
-#include <optional>
 #include <string>
 
-#include "sensor_source.hpp"
-#include "swingspin/core/result.hpp"
-#include "swingspin/core/segment_calibration.hpp"
+#include "swingspin/core/rotation.hpp"
+#include "swingspin/drivers/rt_loop.hpp"
+#include "swingspin/rig/calibration.hpp"
+#include "swingspin/rig/source_options.hpp"
 
 namespace CLI {
 class App;
@@ -37,7 +27,7 @@ namespace swingspin::app {
 
 struct CalibrateOptions {
   std::string rig_path;  ///< empty: the default rig
-  SourceOptions source;
+  rig::SourceOptions source;
   std::string output_path = "calibration.toml";
   bool functional = false;
   double static_s = 3.0;     ///< the still window (sensor time)
@@ -54,42 +44,43 @@ CLI::App* add_calibrate_command(CLI::App& app, CalibrateOptions& options);
 /// Ctrl-C (nothing saved).
 int run_calibrate(const CalibrateOptions& options);
 
-// --- the procedure, public for the tests -------------------------------------------
+/// The procedure's prompts and progress for a person, written to `out`; a
+/// terminal (`tty`) gets its progress bars redrawn in place. Ctrl-C (the
+/// readout's signal flag) stops the procedure.
+class CalibrationPrinter final : public rig::CalibrationObserver {
+ public:
+  CalibrationPrinter(std::FILE* out, bool tty) : out_(out), tty_(tty) {}
 
-struct CalibrationProcedure {
-  double static_s = 3.0;
-  double countdown_s = 3.0;
-  double timeout_s = 60.0;
-  bool functional = false;
-  /// Stillness limits, minimum samples, the reference pose and the nominal
-  /// mountings (core); up_world is taken from the source.
-  CalibrationOptions core;
-  /// Movement complete (a person): at least this flexion, then back within
-  /// return_deg of the start.
-  double flexion_target_deg = 60.0;
-  double return_deg = 15.0;
-  bool tty = false;  ///< redraw progress bars in place
+  void step_started(rig::CalibrationStep step, const rig::CalibrationProcedure& procedure,
+                    bool rig_performs) override;
+  void countdown(int seconds_left) override;
+  void holding(double held_s, double static_s) override;
+  void sensor_moved(double moved_rad, double limit_rad) override;
+  void spread_too_large(const std::string& why) override;
+  void held_still(std::size_t samples, double held_s) override;
+  void flexing(double now_rad, double peak_rad, bool raised) override;
+  void movement_done(std::size_t samples, double peak_rad) override;
+  void step_finished(rig::CalibrationStep step) override;
+  [[nodiscard]] bool stop_requested() override;
+
+ private:
+  /// The progress bar at `fraction`, with `text` after it.
+  void bar(double fraction, const std::string& text);
+  /// Ends the bar's line (before a message, or when done).
+  void end_line();
+
+  std::FILE* out_;
+  bool tty_;
+  bool shown_ = false;
+  int last_quarter_ = -1;
+  drivers::SystemClock wall_;
+  double drawn_s_ = 0.0;
 };
-
-struct CalibrationOutcome {
-  SegmentCalibration calibration;
-  /// Windows started again because the sensor moved.
-  std::size_t static_restarts = 0;
-  /// Simulated rig: the angle between the mounting found and the true one.
-  std::optional<double> true_mounting_error_rad;
-};
-
-/// Runs the steps on `source`, writing prompts and progress to `out`.
-/// Errors: out_of_range when a step does not succeed within timeout_s
-/// (saying why: moving, too small a movement), the core's errors, the
-/// source's; an interrupted run (Ctrl-C) gives out_of_range "interrupted".
-Result<CalibrationOutcome> run_calibration(SampleSource& source,
-                                           const CalibrationProcedure& procedure, std::FILE* out);
 
 /// The report printed after a calibration: the mounting (w first), how it
 /// differs from the nominal one, the thorax in the world, the quality
 /// figures, and on the simulated rig the error against the truth.
-std::string describe_calibration(const CalibrationOutcome& outcome,
+std::string describe_calibration(const rig::CalibrationOutcome& outcome,
                                  const Rotation& q_humerus_imu_nominal);
 
 }  // namespace swingspin::app

@@ -2,37 +2,30 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <functional>
 #include <iostream>
 
-#include "backend.hpp"
 #include "report.hpp"
-#include "rig_session.hpp"
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/frame_solve.hpp"
 #include "swingspin/core/readout.hpp"
+#include "swingspin/json/core_json.hpp"
+#include "swingspin/json/report_json.hpp"
+#include "swingspin/json/sample_json.hpp"
+#include "swingspin/rig/data.hpp"
+#include "swingspin/rig/session.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 #include "swingspin/sequence/sequence.hpp"
+#include "swingspin/web/publisher.hpp"
 
 namespace swingspin::app {
-
-std::string data_path(const std::string& name) {
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto installed =
-        (exe.parent_path() / ".." / "share" / "swingspin" / name).lexically_normal();
-    if (std::filesystem::is_directory(installed, ec)) {
-      return installed.string();
-    }
-  }
-  return (std::filesystem::path(SWINGSPIN_SOURCE_DIR) / name).string();
-}
-
 namespace {
 
 using nlohmann::json;
+using rig::MoveProgress;
+using rig::MoveResult;
+using rig::RigSession;
+using rig::SessionOptions;
 
 void print_json(const json& j) {
   std::cout << j.dump() << '\n' << std::flush;
@@ -40,19 +33,23 @@ void print_json(const json& j) {
 
 json move_json(const char* event, const std::string& label, const MoveResult& m,
                const Rotation& start) {
-  const SwingSpin rel = relative_to_start(start, m.reached);
-  return {{"event", event},
-          {"label", label},
-          {"target", {{"quaternion", quaternion_json(m.target)}, {"isb", isb_json(m.target)}}},
-          {"reached", {{"quaternion", quaternion_json(m.reached)}, {"isb", isb_json(m.reached)}}},
-          {"error_deg", rad_to_deg(m.error_rad)},
-          {"from_start",
-           {{"swing_deg", rad_to_deg(rel.swing_angle_rad)},
-            {"spin_deg", rad_to_deg(rel.spin_angle_rad)}}},
-          {"time_s", m.time_taken_s},
-          {"peak_speed_deg_s",
-           json::array({rad_to_deg(m.peak_speed_rad_s[0]), rad_to_deg(m.peak_speed_rad_s[1]),
-                        rad_to_deg(m.peak_speed_rad_s[2])})}};
+  swingspin::json::MoveReport report;
+  report.label = label;
+  report.target = m.target;
+  report.reached = m.reached;
+  report.error_rad = m.error_rad;
+  report.planned = m.swing_spin;
+  report.from_start = relative_to_start(start, m.reached);
+  report.time_s = m.time_taken_s;
+  report.peak_speed_rad_s = m.peak_speed_rad_s;
+  return swingspin::json::move_report_json(event, report);
+}
+
+/// A report line: {"schema", "event", ...the fields}.
+json event(const char* name, const json& fields) {
+  json j = swingspin::json::event_json(name);
+  j.update(fields);
+  return j;
 }
 
 void print_row(const std::string& index, const std::string& label, const MoveResult& m,
@@ -97,7 +94,7 @@ int run_demo(const DemoOptions& options) {
     std::cerr << "swingspin demo: " << rig.error().message << "\n";
     return 1;
   }
-  const std::string seq_path = data_path("sequences") + "/codman.seq";
+  const std::string seq_path = swingspin::rig::data_path("sequences") + "/codman.seq";
   // The browser view first: a port in use fails before anything moves.
   auto view = start_web_view(options.web);
   if (!view) {
@@ -111,17 +108,21 @@ int run_demo(const DemoOptions& options) {
   if (*view != nullptr) {
     so.progress_hz = 60.0;
   }
-  auto session = open_session(*rig, rig_path, options.backend, so);
+  auto session = swingspin::rig::open_session(*rig, rig_path, options.backend, so);
   if (!session) {
     std::cerr << "swingspin demo: " << session.error().message << "\n";
     return 1;
   }
   RigSession& s = **session;
   RigSession::install_stop_signals();
-  WebPublisher publisher(view->get(), s.is_hardware() ? s.backend_description() : "simulated rig");
+  web::WebPublisher publisher(view->get());
+  swingspin::json::SampleInfo info;
+  info.source = "rig";
+  info.source_description = s.is_hardware() ? s.backend_description() : "simulated rig";
   auto show = [&](const Rotation& q_thorax_humerus) {
     if (publisher.active()) {
-      publisher.offer(s.time_s(), rig_readout(s.time_s(), q_thorax_humerus));
+      publisher.offer(swingspin::json::sample_json(
+          s.time_s(), rig_readout(s.time_s(), q_thorax_humerus), info));
     }
   };
   const std::function<void(const MoveProgress&)> progress =
@@ -161,15 +162,14 @@ int run_demo(const DemoOptions& options) {
   }
 
   if (options.json) {
-    print_json({{"event", "start"},
-                {"rig", rig->name},
-                {"rig_file", rig_path},
-                {"sequence", seq_path},
-                {"rate_hz", options.rate_hz},
-                {"backend", s.backend_description()},
-                {"timing", s.realtime_report()},
-                {"web_url", *view != nullptr ? json((*view)->url()) : json(nullptr)},
-                {"start", {{"quaternion", quaternion_json(start)}, {"isb", isb_json(start)}}}});
+    print_json(event("start", {{"rig", rig->name},
+                               {"rig_file", rig_path},
+                               {"sequence", seq_path},
+                               {"rate_hz", options.rate_hz},
+                               {"backend", s.backend_description()},
+                               {"timing", s.realtime_report()},
+                               {"web_url", *view != nullptr ? json((*view)->url()) : json(nullptr)},
+                               {"start", swingspin::json::pose_json(start)}}));
   } else {
     std::printf("swingspin demo: Codman's paradox on the %s\n\n",
                 s.is_hardware() ? "rig" : "simulated rig");
@@ -276,26 +276,24 @@ int run_demo(const DemoOptions& options) {
   const double speedup = s.wall_s() > 0.0 ? s.time_s() / s.wall_s() : 0.0;
 
   if (options.json) {
-    print_json({{"event", "paradox"},
-                {"long_axis_from_start_deg", axis_back_deg},
-                {"axial_rotation_deg", rad_to_deg(paradox.spin_angle_rad)},
-                {"swing_deg", rad_to_deg(paradox.swing_angle_rad)}});
-    print_json({{"event", "frame_solve"},
-                {"swing_deg", rad_to_deg(solved->swing_spin.swing_angle_rad)},
-                {"spin_deg", rad_to_deg(solved->swing_spin.spin_angle_rad)},
-                {"kind", std::string(to_string(classify(solved->swing_spin, 1e-3)))}});
+    print_json(event("paradox", {{"long_axis_from_start_deg", axis_back_deg},
+                                 {"axial_rotation_deg", rad_to_deg(paradox.spin_angle_rad)},
+                                 {"swing_deg", rad_to_deg(paradox.swing_angle_rad)}}));
+    print_json(event("frame_solve",
+                     {{"swing_deg", rad_to_deg(solved->swing_spin.swing_angle_rad)},
+                      {"spin_deg", rad_to_deg(solved->swing_spin.spin_angle_rad)},
+                      {"kind", std::string(to_string(classify(solved->swing_spin, 1e-3)))}}));
     json d = move_json("direct", "swing then spin to the end pose", *direct, start);
     d["from_codman_end_deg"] = agree_deg;
     print_json(d);
-    print_json({{"event", "loop"},
-                {"ticks", st.ticks},
-                {"overruns", st.overruns},
-                {"tick_median_us", 1e6 * st.tick_median_s},
-                {"tick_p99_us", 1e6 * st.tick_p99_s},
-                {"tick_max_us", 1e6 * st.tick_max_s},
-                {"rig_time_s", s.time_s()},
-                {"wall_time_s", s.wall_s()},
-                {"speedup", speedup}});
+    print_json(event("loop", {{"ticks", st.ticks},
+                              {"overruns", st.overruns},
+                              {"tick_median_us", 1e6 * st.tick_median_s},
+                              {"tick_p99_us", 1e6 * st.tick_p99_s},
+                              {"tick_max_us", 1e6 * st.tick_max_s},
+                              {"rig_time_s", s.time_s()},
+                              {"wall_time_s", s.wall_s()},
+                              {"speedup", speedup}}));
     keep_serving(view->get(), hold);
     return 0;
   }

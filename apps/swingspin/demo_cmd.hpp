@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "backend.hpp"
+#include "swingspin/rig/backend.hpp"
 #include "web_options.hpp"
 
 namespace swingspin::app {
@@ -13,7 +13,7 @@ struct DemoOptions {
   bool json = false;
   bool realtime = false;
   double rate_hz = 100.0;
-  BackendOptions backend;  ///< the simulated rig unless hardware is asked for
+  rig::BackendOptions backend;  ///< the simulated rig unless hardware is asked for
   /// --web: serve the browser view; the simulated rig then runs in real
   /// time, and the view stays up after the demo until Ctrl-C.
   WebOptions web;
@@ -21,11 +21,8 @@ struct DemoOptions {
   bool web_start_now = false;
 };
 
-/// Runs the demo, printing to standard output; returns the exit status.
+/// Runs the demo, printing to standard output (with --json, one event per
+/// line: swingspin/json/report_json.hpp); returns the exit status.
 int run_demo(const DemoOptions& options);
-
-/// The shipped data folder `name` ("sequences", "rigs"): installed beside
-/// the executable (../share/swingspin/NAME) or in the source tree.
-std::string data_path(const std::string& name);
 
 }  // namespace swingspin::app

@@ -5,18 +5,24 @@
 #include <cstdio>
 #include <iostream>
 
-#include "backend.hpp"
 #include "report.hpp"
-#include "rig_session.hpp"
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/frame_solve.hpp"
+#include "swingspin/core/isb.hpp"
+#include "swingspin/json/report_json.hpp"
+#include "swingspin/rig/backend.hpp"
+#include "swingspin/rig/session.hpp"
+#include "swingspin/rig/text.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 #include "swingspin/sequence/sequence.hpp"
 
 namespace swingspin::app {
 namespace {
 
-using nlohmann::json;
+using rig::format;
+using rig::MoveProgress;
+using rig::RigSession;
+using rig::SessionOptions;
 
 struct Target {
   Rotation q_thorax_humerus;
@@ -96,7 +102,7 @@ int run_drive(const DriveOptions& options) {
   SessionOptions so;
   so.rate_hz = options.rate_hz;
   so.realtime = options.realtime;
-  auto session = open_session(*rig, rig_path, options.backend, so);
+  auto session = swingspin::rig::open_session(*rig, rig_path, options.backend, so);
   if (!session) {
     std::cerr << "swingspin drive: " << session.error().message << "\n";
     return 1;
@@ -168,24 +174,17 @@ int run_drive(const DriveOptions& options) {
     worst_error = std::max(worst_error, m->error_rad);
     const SwingSpin rel = relative_to_start(start, m->reached);
     if (options.json) {
-      std::cout << json{{"event", "move"},
-                        {"label", t.label},
-                        {"mode", std::string(to_string(t.mode))},
-                        {"target",
-                         {{"quaternion", quaternion_json(t.q_thorax_humerus)},
-                          {"isb", isb_json(t.q_thorax_humerus)}}},
-                        {"reached",
-                         {{"quaternion", quaternion_json(m->reached)},
-                          {"isb", isb_json(m->reached)}}},
-                        {"error_deg", rad_to_deg(m->error_rad)},
-                        {"swing_deg", rad_to_deg(m->swing_spin.swing_angle_rad)},
-                        {"spin_deg", rad_to_deg(m->swing_spin.spin_angle_rad)},
-                        {"time_s", m->time_taken_s},
-                        {"peak_speed_deg_s", json::array({rad_to_deg(m->peak_speed_rad_s[0]),
-                                                          rad_to_deg(m->peak_speed_rad_s[1]),
-                                                          rad_to_deg(m->peak_speed_rad_s[2])})}}
-                       .dump()
-                << '\n';
+      json::MoveReport report;
+      report.label = t.label;
+      report.mode = t.mode;
+      report.target = t.q_thorax_humerus;
+      report.reached = m->reached;
+      report.error_rad = m->error_rad;
+      report.planned = m->swing_spin;
+      report.from_start = rel;
+      report.time_s = m->time_taken_s;
+      report.peak_speed_rad_s = m->peak_speed_rad_s;
+      std::cout << json::move_report_json("move", report).dump() << '\n' << std::flush;
     } else {
       std::printf("  planned: swing %.1f deg, then spin %.1f deg\n",
                   rad_to_deg(m->swing_spin.swing_angle_rad),
@@ -199,15 +198,14 @@ int run_drive(const DriveOptions& options) {
   }
   const drivers::LoopStats st = s.loop_stats();
   if (options.json) {
-    std::cout << json{{"event", "summary"},
-                      {"moves", targets.size()},
-                      {"worst_error_deg", rad_to_deg(worst_error)},
-                      {"time_s", s.time_s()},
-                      {"peak_speed_deg_s", json::array({rad_to_deg(peak[0]), rad_to_deg(peak[1]),
-                                                        rad_to_deg(peak[2])})},
-                      {"overruns", st.overruns}}
-                     .dump()
-              << '\n';
+    nlohmann::json summary = json::event_json("summary");
+    summary["moves"] = targets.size();
+    summary["worst_error_deg"] = rad_to_deg(worst_error);
+    summary["time_s"] = s.time_s();
+    summary["peak_speed_deg_s"] =
+        nlohmann::json::array({rad_to_deg(peak[0]), rad_to_deg(peak[1]), rad_to_deg(peak[2])});
+    summary["overruns"] = st.overruns;
+    std::cout << summary.dump() << '\n';
   } else {
     std::printf("\nSummary: %zu move%s, worst orientation error %.3f deg, %.2f s of rig time\n",
                 targets.size(), targets.size() == 1 ? "" : "s", rad_to_deg(worst_error),

@@ -1,11 +1,10 @@
 // `swingspin drive`: move the rig to a target, or run a sequence file.
 #pragma once
 
-#include <optional>
 #include <string>
-
 #include <vector>
-#include "backend.hpp"
+
+#include "swingspin/rig/backend.hpp"
 
 namespace swingspin::app {
 
@@ -20,9 +19,13 @@ struct DriveOptions {
   bool json = false;
   bool realtime = false;
   double rate_hz = 100.0;
-  BackendOptions backend;  ///< the simulated rig unless hardware is asked for
+  rig::BackendOptions backend;  ///< the simulated rig unless hardware is asked for
 };
 
+/// Moves the rig and prints the moves (or, with --json, one report per
+/// move and a summary: swingspin/json/report_json.hpp); returns the exit
+/// status (0; 1 when the rig file, the backend, the sequence or a move
+/// fails; 2 for bad options).
 int run_drive(const DriveOptions& options);
 
 }  // namespace swingspin::app

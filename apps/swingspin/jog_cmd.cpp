@@ -10,13 +10,17 @@
 #include <functional>
 #include <iostream>
 
-#include "report.hpp"
 #include "swingspin/core/angles.hpp"
+#include "swingspin/rig/session.hpp"
 #include "swingspin/rigfile/rig_edit.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 
 namespace swingspin::app {
 namespace {
+
+using rig::BackendOptions;
+using rig::RigSession;
+using rig::SessionOptions;
 
 /// Raw keyboard input while it lives (a terminal only; a pipe is left as
 /// it is), restored on every exit path.
@@ -189,7 +193,7 @@ int run_jog(const JogOptions& options) {
   so.rate_hz = options.rate_hz;
   so.realtime = true;
   BackendOptions backend = options.backend;
-  auto opened = open_session(rig, rig_path, backend, so);
+  auto opened = swingspin::rig::open_session(rig, rig_path, backend, so);
   if (!opened) {
     std::cerr << "swingspin jog: " << opened.error().message << "\n";
     return 1;
@@ -253,12 +257,12 @@ int run_jog(const JogOptions& options) {
     b.assumed_start_rad = start;
     SessionOptions s2 = so;
     s2.sim.initial_angles_rad = start;
-    auto reopened = open_session(next, rig_path, b, s2);
+    auto reopened = swingspin::rig::open_session(next, rig_path, b, s2);
     if (!reopened) {
       // Back to the old mapping, where the servo still is.
       b.assumed_start_rad = now;
       s2.sim.initial_angles_rad = now;
-      auto back = open_session(rig, rig_path, b, s2);
+      auto back = swingspin::rig::open_session(rig, rig_path, b, s2);
       if (!back) {
         std::fprintf(stderr, "\nswingspin jog: cannot reopen the rig: %s\n",
                      back.error().message.c_str());

@@ -5,13 +5,13 @@
 
 #include <string>
 
-#include "backend.hpp"
+#include "swingspin/rig/backend.hpp"
 
 namespace swingspin::app {
 
 struct JogOptions {
   std::string rig_path;  ///< empty: the default rig
-  BackendOptions backend;
+  rig::BackendOptions backend;
   double step_deg = 1.0;
   double big_step_deg = 10.0;
   double rate_hz = 100.0;

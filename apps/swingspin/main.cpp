@@ -42,7 +42,7 @@ Examples (the essay's worked examples):
 
 /// Where a command moving the rig finds it: the simulated rig, unless a
 /// port (or the rig file's [devices], with --hardware) says otherwise.
-void add_backend_options(CLI::App* sub, swingspin::app::BackendOptions& b) {
+void add_backend_options(CLI::App* sub, swingspin::rig::BackendOptions& b) {
   sub->add_option("--port", b.port,
                   "Drive the servo controller on this serial port (a path, a `swingspin sim` "
                   "link, or usb:VID:PID[:SERIAL]) instead of the simulated rig");

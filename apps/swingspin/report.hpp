@@ -1,12 +1,10 @@
-// Shared pieces of the rig commands' output: angles of a pose for people
-// (ISB angles, swing and spin relative to a start) and for machines (JSON).
+// Shared pieces of the rig commands' output for people: the angles of a
+// pose (ISB angles in columns), and the swing and spin relative to a start.
+// (For machines: swingspin/json/report_json.hpp.)
 #pragma once
 
 #include <string>
 
-#include <nlohmann/json.hpp>
-
-#include "swingspin/core/isb.hpp"
 #include "swingspin/core/rotation.hpp"
 #include "swingspin/core/swing_spin.hpp"
 
@@ -16,13 +14,8 @@ namespace swingspin::app {
 /// `now` (both q_thorax_humerus), relative to the long axis at the start.
 SwingSpin relative_to_start(const Rotation& start, const Rotation& now);
 
-/// "plane elev axial" in degrees, fixed width, '*' after a singular pose.
+/// "plane elev axial" in degrees, fixed width, '*' after a pose within
+/// 5 deg of a singular one (hanging or overhead).
 std::string isb_columns(const Rotation& q_thorax_humerus);
-
-nlohmann::json isb_json(const Rotation& q_thorax_humerus);
-nlohmann::json quaternion_json(const Rotation& q);
-
-/// printf-style formatting into a std::string.
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 
 }  // namespace swingspin::app

@@ -1,14 +1,14 @@
 // `swingspin sim`: the simulated devices of a rig on pseudo-terminals, for
-// trying the real drivers without hardware. One physical shoulder model
-// (a SimRig from the rig file) behind a WireServer: the rig's servo
-// controller (a Maestro for hobby servos, a Dynamixel bus for Dynamixel
-// joints) and, when built, a BNO055 strapped on the humerus. Each device
-// gets a stable link in the link folder (default
-// /tmp/swingspin-sim-<pid>/maestro, .../dynamixel, .../bno055); the
-// command prints them with the `swingspin drive --port ...` line to use
-// in another terminal, then serves until Ctrl-C (SIGINT) or SIGTERM and
-// exits 0, removing its links. With --firmware it serves the firmware
-// bridge instead: the real firmware image running on a simulated board.
+// trying the real drivers without hardware (the devices are the rig
+// layer's, swingspin/rig/sim_devices.hpp): the rig's servo controller (a
+// Maestro for hobby servos, a Dynamixel bus for Dynamixel joints) and a
+// BNO055 strapped on the humerus, each with a stable link in the link
+// folder (default /tmp/swingspin-sim-<pid>/maestro, .../dynamixel,
+// .../bno055). The command prints them with the `swingspin drive --port
+// ...` line to use in another terminal, then serves until Ctrl-C (SIGINT)
+// or SIGTERM and exits 0, removing its links. With --firmware it serves the
+// firmware bridge instead: the real firmware image running on a simulated
+// board.
 #pragma once
 
 #include <cstdint>
@@ -25,7 +25,7 @@ struct SimCmdOptions {
   /// "maestro" or "dynamixel"; empty: by the rig's bus kind (hobby servos,
   /// bus maestro or bridge_pwm: a Maestro; dynamixel: a Dynamixel bus).
   std::string servos;
-  /// "bno055" or "none"; empty: bno055 when built in.
+  /// "bno055" or "none"; empty: bno055.
   std::string sensor;
   std::string link_dir;       ///< empty: /tmp/swingspin-sim-<pid>
   double pace = 1.0;          ///< rig seconds per wall second

@@ -1,6 +1,5 @@
 #include "web_options.hpp"
 
-#include <chrono>
 #include <utility>
 
 #include <CLI/CLI.hpp>
@@ -45,60 +44,6 @@ Result<std::unique_ptr<web::WebView>> start_web_view(const WebOptions& options) 
                                         "): " + view.error().message};
   }
   return std::move(view).value();
-}
-
-namespace {
-double wall_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-}  // namespace
-
-WebPublisher::WebPublisher(web::WebView* view, std::string source, double max_hz)
-    : view_(view), min_period_s_(1.0 / max_hz) {
-  context_.source = std::move(source);
-}
-
-void WebPublisher::send(const Reading& reading, double now_s) {
-  web::SampleContext c = context_;
-  c.stale = reading.stale;
-  view_->publish(web::sample_json(reading.t_s, reading.readout, c));
-  last_sent_wall_s_ = now_s;
-  last_ = reading;
-}
-
-void WebPublisher::offer(double t_s, const AnatomicalReadout& readout, bool stale) {
-  if (view_ == nullptr) {
-    return;
-  }
-  pending_ = Reading{t_s, readout, stale};
-  const double now = wall_s();
-  if (now - last_sent_wall_s_ >= min_period_s_) {
-    send(*pending_, now);
-    pending_.reset();
-  }
-}
-
-void WebPublisher::idle(bool stale) {
-  if (view_ == nullptr) {
-    return;
-  }
-  const double now = wall_s();
-  if (pending_ && now - last_sent_wall_s_ >= min_period_s_) {
-    send(*pending_, now);
-    pending_.reset();
-  } else if (stale && !pending_ && last_ && now - last_sent_wall_s_ >= 0.5) {
-    Reading held = *last_;
-    held.stale = true;
-    send(held, now);
-  }
-}
-
-void WebPublisher::flush() {
-  if (view_ == nullptr || !pending_) {
-    return;
-  }
-  send(*pending_, wall_s());
-  pending_.reset();
 }
 
 }  // namespace swingspin::app

@@ -3,7 +3,7 @@
 # real binary, run as a user runs it (pipes, files, a pseudo-terminal, the
 # simulated devices of `swingspin sim` on pseudo-terminals).
 #
-#   bash tests/readout_app/readout_e2e.sh /path/to/swingspin /path/to/repo
+#   bash tests/apps/readout_e2e.sh /path/to/swingspin /path/to/repo
 #
 # Prints one line per check (ok / FAIL with the reason / skip), then a
 # summary "readout_e2e: N passed, M failed". Exits 0 when every check
@@ -85,7 +85,9 @@ bad=$(jq -c 'select((.t_s|type) != "number" or (.q_thorax_humerus|length) != 4
   or (.isb.elevation_deg|type) != "number" or (.isb.axial_deg|type) != "number"
   or (.isb.singularity|type) != "string" or (.swing_spin.swing_deg|type) != "number"
   or (.swing_spin.spin_defined|type) != "boolean" or (.globe.elevation_deg|type) != "number"
-  or (.helical.angle_deg|type) != "number" or (.axes.Y|length) != 3
+  or (.helical.angle_deg|type) != "number" or (.humerus_axes_thorax.y|length) != 3
+  or (.swing_spin|has("swing_axis_thorax")|not) or .schema != 2 or .source != "simulated"
+  or (.source_description|type) != "string"
   or (.calibrated|type) != "boolean" or (.stale|type) != "boolean" or .truth == null)' \
   "$tmp/live.jsonl" | wc -l)
 check "every JSON line parses and carries the documented keys ($bad bad)" test "$bad" -eq 0

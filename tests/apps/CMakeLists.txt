@@ -1,0 +1,34 @@
+# The `swingspin` command line (apps/swingspin) in process, and the binary
+# end to end.
+
+# `swingspin frames`, one file per subcommand and one for the contract they
+# share (docs/FRAMES_CLI.md), and the binary through a pipe.
+swingspin_gtest(frames_cli_tests
+  frames_contract_test.cpp
+  frames_decompose_test.cpp
+  frames_ratio_test.cpp
+  frames_rotate_test.cpp
+  frames_solve_test.cpp)
+target_link_libraries(frames_cli_tests PRIVATE swingspin::frames_cli)
+add_test(NAME frames_cli_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/frames_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR}/examples)
+
+# `readout`, `replay` and `calibrate`: the terminal frame, the display loop
+# (JSON lines, record and replay, a terminal), the calibration's prompts,
+# the command lines and the exit statuses. (The sources, the loop and the
+# procedure themselves: tests/rig.)
+swingspin_gtest(readout_cli_tests
+  calibrate_cmd_test.cpp
+  readout_cmd_test.cpp
+  readout_loop_test.cpp
+  readout_view_test.cpp)
+target_link_libraries(readout_cli_tests PRIVATE swingspin::cli)
+target_compile_definitions(readout_cli_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The binary as a user runs it: live readout on the simulated rig (JSON, text,
+# a pseudo-terminal), record and replay, calibrate, and the errors.
+add_test(NAME readout_app_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readout_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(readout_app_e2e PROPERTIES TIMEOUT 300)
