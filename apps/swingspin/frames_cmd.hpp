@@ -1,5 +1,5 @@
 // `swingspin frames`: the quaternion core from the command line, JSON lines
-// in and out (shared/contracts/frames-cli.md).
+// in and out (docs/FRAMES_CLI.md).
 //
 // One JSON object per input line gives exactly one JSON object per output
 // line, in order, flushed per line. A bad line gives

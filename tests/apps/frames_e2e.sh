@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# End-to-end checks of `swingspin frames` (shared/contracts/frames-cli.md):
+# End-to-end checks of `swingspin frames` (docs/FRAMES_CLI.md):
 # the real binary, run as a user runs it, through pipes and files.
 #
 #   bash tests/apps/frames_e2e.sh /path/to/swingspin [/path/to/repo/examples]

@@ -5,6 +5,17 @@
 // firmware bridge), with the e-stop and power-enable lines when the rig
 // file names them. The simulated devices of `swingspin sim` on
 // pseudo-terminals are opened exactly like hardware.
+//
+// The order on hardware: the e-stop input and the power-enable line first
+// (a rig file that requires an e-stop refuses the session when it cannot
+// be opened, before any byte goes to the servos); nothing is powered while
+// the e-stop is pressed; then the power on, and the servo driver opened and
+// probed; a driver that fails switches the power off again. Hobby servos
+// cannot be read back: unless the driver reads back the pulse it last sent,
+// or BackendOptions::assumed_start_rad says where they stand, they are
+// taken to stand at the zero pose (the description says so).
+//
+// Threading: setup-time (opens devices, allocates, blocks for replies).
 #pragma once
 
 #include <memory>
