@@ -82,16 +82,16 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
       unused.emplace_back(name);
     }
   };
-  unused_if(!options.servos.empty(), "--servos");
-  unused_if(!options.sensor.empty(), "--sensor");
-  unused_if(options.corrupt_rate != 0.0, "--corrupt");
-  unused_if(options.drop_rate != 0.0, "--drop");
-  unused_if(options.latency_ms != 0.0, "--latency-ms");
-  unused_if(options.jitter_ms != 0.0, "--jitter-ms");
-  unused_if(options.maestro_crc, "--maestro-crc");
-  unused_if(options.maestro_channels != 0, "--maestro-channels");
-  unused_if(options.baud != 0, "--baud");
-  unused_if(options.typical_imu, "--typical-imu");
+  unused_if(!options.devices.servos.empty(), "--servos");
+  unused_if(!options.devices.sensor.empty(), "--sensor");
+  unused_if(options.devices.corrupt_rate != 0.0, "--corrupt");
+  unused_if(options.devices.drop_rate != 0.0, "--drop");
+  unused_if(options.devices.latency_ms != 0.0, "--latency-ms");
+  unused_if(options.devices.jitter_ms != 0.0, "--jitter-ms");
+  unused_if(options.devices.maestro_crc, "--maestro-crc");
+  unused_if(options.devices.maestro_channels != 0, "--maestro-channels");
+  unused_if(options.devices.baud != 0, "--baud");
+  unused_if(options.devices.typical_imu, "--typical-imu");
   if (!unused.empty()) {
     std::string names = unused[0];
     for (std::size_t i = 1; i < unused.size(); ++i) {
@@ -107,8 +107,8 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
   rig::FirmwareBoardOptions board;
   board.mcu = options.mcu;
   board.elf_path = options.elf_path;
-  board.link_dir = default_link_dir(options.link_dir);
-  board.pace = options.pace;
+  board.link_dir = default_link_dir(options.devices.link_dir);
+  board.pace = options.devices.pace;
   board.status_period_s = options.status_period_s;
   board.duration_s = options.duration_s;
   install_signals();
@@ -116,9 +116,9 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
   // The board runs on this thread: real-time scheduling keeps it answering
   // in time on a busy host, as a real board would (tried; a refusal is
   // reported and is no error).
-  if (options.realtime_priority > 0) {
+  if (options.devices.realtime_priority > 0) {
     std::printf("  scheduling: %s\n",
-                drivers::try_realtime(options.realtime_priority).report.c_str());
+                drivers::try_realtime(options.devices.realtime_priority).report.c_str());
   }
   std::fflush(stdout);
   return rig::serve_firmware(rig, board, g_stop_flag, std::cout, std::cerr);
@@ -133,46 +133,48 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
       "pseudo-terminals, speaking their real wire protocols, for `swingspin drive --port ...` in "
       "another terminal. Runs until Ctrl-C.");
   sim->add_option("--rig", options.rig_path, "Rig file (TOML); default: the gimbal");
-  sim->add_option("--servos", options.servos,
+  sim->add_option("--servos", options.devices.servos,
                   "Servo controller: maestro or dynamixel (default: by the rig's bus kind)")
       ->check(CLI::IsMember({"maestro", "dynamixel"}));
-  sim->add_option("--sensor", options.sensor, "Limb sensor: bno055 or none (default: bno055)")
+  sim->add_option("--sensor", options.devices.sensor,
+                  "Limb sensor: bno055 or none (default: bno055)")
       ->check(CLI::IsMember({"bno055", "none"}));
-  sim->add_option("--link-dir", options.link_dir,
+  sim->add_option("--link-dir", options.devices.link_dir,
                   "Folder of the stable device links (default: /tmp/swingspin-sim-PID)");
-  sim->add_option("--pace", options.pace, "Simulated seconds per wall-clock second")
+  sim->add_option("--pace", options.devices.pace, "Simulated seconds per wall-clock second")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 1000.0));
-  sim->add_option("--corrupt", options.corrupt_rate,
+  sim->add_option("--corrupt", options.devices.corrupt_rate,
                   "Probability per byte of a flipped bit, both directions")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  sim->add_option("--drop", options.drop_rate, "Probability per byte of its loss, both directions")
+  sim->add_option("--drop", options.devices.drop_rate,
+                  "Probability per byte of its loss, both directions")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  sim->add_option("--latency-ms", options.latency_ms, "Added delay of every reply")
+  sim->add_option("--latency-ms", options.devices.latency_ms, "Added delay of every reply")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10000.0));
-  sim->add_option("--jitter-ms", options.jitter_ms, "Uniform random extra delay per reply")
+  sim->add_option("--jitter-ms", options.devices.jitter_ms, "Uniform random extra delay per reply")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10000.0));
-  sim->add_option("--seed", options.seed, "Seed of the fault draws and the sensor's noise")
+  sim->add_option("--seed", options.devices.seed, "Seed of the fault draws and the sensor's noise")
       ->capture_default_str();
   sim->add_flag(
-      "--maestro-crc", options.maestro_crc,
+      "--maestro-crc", options.devices.maestro_crc,
       "The Maestro expects a CRC-7 byte after every packet (its 'Enable CRC'; also when the "
       "rig file's [devices.servos] says crc = true)");
-  sim->add_option("--maestro-channels", options.maestro_channels,
+  sim->add_option("--maestro-channels", options.devices.maestro_channels,
                   "The Maestro model by its channels: 6 (Micro), 12, 18, 24 (Mini: Set Multiple "
                   "Targets); default: the smallest that has the rig's channels")
       ->check(CLI::IsMember({6, 12, 18, 24}));
-  sim->add_option("--baud", options.baud,
+  sim->add_option("--baud", options.devices.baud,
                   "The servo line's baud for the modelled wire time (default: the rig file's "
                   "[devices.servos] baud, else Maestro 115200, Dynamixel 57600)")
       ->check(CLI::Range(300, 4500000));
-  sim->add_flag("--typical-imu", options.typical_imu,
+  sim->add_flag("--typical-imu", options.devices.typical_imu,
                 "The sensor with typical errors: noise, latency, drift, a mounting error");
-  sim->add_option("--rt-priority", options.realtime_priority,
+  sim->add_option("--rt-priority", options.devices.realtime_priority,
                   "SCHED_FIFO priority of the device thread, so wire time holds on a busy host "
                   "(0: normal scheduling; tried, a refusal is reported)")
       ->capture_default_str()
@@ -206,21 +208,8 @@ int run_sim(const SimCmdOptions& options) {
   if (!options.elf_path.empty() || options.mcu != "atmega328p") {
     return fail("--mcu and --elf go with --firmware", 2);
   }
-  rig::SimDevicesOptions so;
-  so.servos = options.servos;
-  so.sensor = options.sensor;
-  so.link_dir = default_link_dir(options.link_dir);
-  so.pace = options.pace;
-  so.corrupt_rate = options.corrupt_rate;
-  so.drop_rate = options.drop_rate;
-  so.latency_ms = options.latency_ms;
-  so.jitter_ms = options.jitter_ms;
-  so.seed = options.seed;
-  so.maestro_crc = options.maestro_crc;
-  so.maestro_channels = options.maestro_channels;
-  so.baud = options.baud;
-  so.typical_imu = options.typical_imu;
-  so.realtime_priority = options.realtime_priority;
+  rig::SimDevicesOptions so = options.devices;
+  so.link_dir = default_link_dir(so.link_dir);
   g_stop = 0;
   install_signals();
   std::optional<rig::SimDevicesError> error;

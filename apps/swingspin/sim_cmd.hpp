@@ -11,8 +11,9 @@
 // board.
 #pragma once
 
-#include <cstdint>
 #include <string>
+
+#include "swingspin/rig/sim_devices.hpp"
 
 namespace CLI {
 class App;
@@ -22,29 +23,8 @@ namespace swingspin::app {
 
 struct SimCmdOptions {
   std::string rig_path;  ///< empty: the default rig
-  /// "maestro" or "dynamixel"; empty: by the rig's bus kind (hobby servos,
-  /// bus maestro or bridge_pwm: a Maestro; dynamixel: a Dynamixel bus).
-  std::string servos;
-  /// "bno055" or "none"; empty: bno055.
-  std::string sensor;
-  std::string link_dir;       ///< empty: /tmp/swingspin-sim-<pid>
-  double pace = 1.0;          ///< rig seconds per wall second
-  double corrupt_rate = 0.0;  ///< per byte, both directions, every device
-  double drop_rate = 0.0;     ///< per byte, both directions, every device
-  double latency_ms = 0.0;    ///< added to every reply
-  double jitter_ms = 0.0;     ///< uniform extra delay per reply
-  std::uint64_t seed = 1;     ///< fault draws and the sensor's noise
-  bool maestro_crc = false;   ///< the Maestro expects CRC-7 on every packet
-  /// 6 (Micro Maestro), 12, 18, 24 (Mini); 0: the smallest that has the
-  /// rig's channels.
-  int maestro_channels = 0;
-  /// The servo line's baud; 0: the device's default (Maestro 115200,
-  /// Dynamixel 57600). Dynamixel: one of its eight rates.
-  int baud = 0;
-  bool typical_imu = false;  ///< the sensor with typical errors (sim_imu.hpp)
-  /// SCHED_FIFO priority of the device thread (tried; refused is no
-  /// error); 0: normal scheduling.
-  int realtime_priority = 30;
+  /// The devices (link_dir empty: /tmp/swingspin-sim-<pid>).
+  rig::SimDevicesOptions devices;
   double status_period_s = 0;  ///< a status line this often; 0: none
   double duration_s = 0;       ///< stop after this long (wall); 0: until a signal
   /// --firmware: instead of a servo controller, the firmware bridge's own

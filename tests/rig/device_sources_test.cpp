@@ -9,6 +9,7 @@
 #include <string>
 
 #include "rig_test_support.hpp"
+#include "simulated_chip.hpp"
 #include "swingspin/core/readout.hpp"
 #include "swingspin/rig/bno055_source.hpp"
 #include "swingspin/rig/bridge_source.hpp"
@@ -16,9 +17,6 @@
 #include "swingspin/rig/hid_source.hpp"
 #include "swingspin/rig/readout.hpp"
 #include "swingspin/rig/source_options.hpp"
-#include "swingspin/sim/sim_rig.hpp"
-#include "swingspin/sim/wire/bno055_device.hpp"
-#include "swingspin/sim/wire/wire_server.hpp"
 
 namespace swingspin::rig {
 namespace {
@@ -47,33 +45,13 @@ TEST(DeviceSources, AHidPathThatIsNoSensorIsRefusedByName) {
 // driver reads it; the rig is moved to 90 deg of forward flexion.
 TEST(DeviceSources, ASimulatedBno055OnAPseudoTerminalShowsTheRigPose) {
   const RigDescription rig = gimbal();
-  auto sim_rig = sim::SimRig::create(rig, {});
-  ASSERT_TRUE(sim_rig.has_value()) << sim_rig.error().message;
-  auto server = sim::wire::WireServer::create(std::move(sim_rig).value(), {});
-  ASSERT_TRUE(server.has_value()) << server.error().message;
-  sim::wire::WireServer& wire = **server;
-  auto device =
-      std::make_unique<sim::wire::Bno055Device>(wire.rig().imu(), sim::wire::Bno055DeviceConfig{});
-  auto id = wire.add_device(std::move(device));
-  ASSERT_TRUE(id.has_value()) << id.error().message;
-  // Forward flexion: Ry(90) Rx(-90) Ry(-90) = Rz(90).
-  wire.with_rig([&](sim::SimRig& r) {
-    std::array<double, 3> units{};
-    const std::array<double, 3> joints{90 * kDeg, -90 * kDeg, -90 * kDeg};
-    for (std::size_t j = 0; j < 3; ++j) {
-      units[j] = r.rig().joints[j].servo.to_units(joints[j]);
-    }
-    EXPECT_TRUE(r.bus().activate(units));
-    return 0;
-  });
-  ASSERT_TRUE(wire.start().ok());
-  auto source = open_bno055_source(wire.slave_path(*id), {});
+  SimulatedChip chip;  // forward flexion: Ry(90) Rx(-90) Ry(-90) = Rz(90)
+  auto source = open_bno055_source(chip.port(), {});
   ASSERT_TRUE(source.has_value()) << source.error().message;
   EXPECT_EQ((*source)->up_world(), Eigen::Vector3d::UnitY());  // a pty: a simulated device
   ReadoutPipeline pipeline(nominal_mounting(rig, (*source)->up_world(), false));
   const Collected c = collect(**source, pipeline, 0.6);
-  const Rotation truth = wire.with_rig([](sim::SimRig& r) { return r.model().q_thorax_humerus(); });
-  wire.stop();
+  const Rotation truth = chip.truth();
   ASSERT_GT(c.samples.size(), 20U);
   const AnatomicalReadout& last = c.readouts.back();
   figure("readout.bno055_pty.error_deg", last.q_thorax_humerus.angular_distance_rad(truth) / kDeg,

@@ -22,6 +22,8 @@
 #include <thread>
 #include <vector>
 
+#include "rig_test_support.hpp"
+#include "simulated_chip.hpp"
 #include "swingspin/core/readout.hpp"
 #include "swingspin/drivers/bno055.hpp"
 #include "swingspin/rig/bno055_source.hpp"
@@ -29,33 +31,19 @@
 #include "swingspin/rig/readout.hpp"
 #include "swingspin/rig/source_options.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
-#include "swingspin/sim/sim_rig.hpp"
-#include "swingspin/sim/wire/bno055_device.hpp"
-#include "swingspin/sim/wire/wire_server.hpp"
 
 namespace swingspin::rig {
 namespace {
 
 namespace fs = std::filesystem;
 namespace bno = drivers::bno055;
-
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-std::string source_path(const std::string& relative) {
-  return std::string(SWINGSPIN_SOURCE_DIR) + "/" + relative;
-}
+using namespace test;  // NOLINT(google-build-using-namespace): the tests' helpers
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path);
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-RigDescription gimbal() {
-  auto rig = rigfile::load_rig_file(source_path("rigs/gimbal_yxy.toml"));
-  EXPECT_TRUE(rig.has_value()) << rig.error().message;
-  return rig ? *rig : RigDescription{};
 }
 
 /// A fresh folder for one test's rig file and profiles (removed at the end).
@@ -86,78 +74,6 @@ std::string write_rig(const std::string& path, const std::string& devices) {
   std::ofstream(path) << slurp(source_path("rigs/gimbal_yxy.toml")) << "\n" << devices;
   return path;
 }
-
-struct Collected {
-  std::vector<SourceSample> samples;
-  std::vector<AnatomicalReadout> readouts;
-};
-
-Collected collect(SampleSource& source, ReadoutPipeline& pipeline, double seconds) {
-  Collected c;
-  const double t0 = source.status().now_s;
-  std::vector<SourceSample> batch;
-  while (source.status().now_s - t0 < seconds) {
-    batch.clear();
-    const Status st = source.poll(batch);
-    EXPECT_TRUE(st.ok()) << (st ? "" : st.error().message);
-    if (!st) {
-      break;
-    }
-    for (const SourceSample& s : batch) {
-      c.samples.push_back(s);
-      c.readouts.push_back(pipeline.update({s.t_s, s.q_world_imu, s.q_world_thorax_imu}));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return c;
-}
-
-/// A simulated BNO055 on a pseudo-terminal, strapped on the gimbal's
-/// humerus, the rig standing in forward flexion (Ry(90) Rx(-90) Ry(-90) =
-/// Rz(90)).
-struct SimulatedChip {
-  explicit SimulatedChip(const sim::wire::Bno055DeviceConfig& config = {}) {
-    auto sim_rig = sim::SimRig::create(gimbal(), {});
-    EXPECT_TRUE(sim_rig.has_value()) << sim_rig.error().message;
-    auto created = sim::wire::WireServer::create(std::move(sim_rig).value(), {});
-    EXPECT_TRUE(created.has_value()) << created.error().message;
-    server = std::move(created).value();
-    auto added =
-        server->add_device(std::make_unique<sim::wire::Bno055Device>(server->rig().imu(), config));
-    EXPECT_TRUE(added.has_value()) << added.error().message;
-    id = *added;
-    server->with_rig([](sim::SimRig& r) {
-      std::array<double, 3> units{};
-      const std::array<double, 3> joints{90 * kDeg, -90 * kDeg, -90 * kDeg};
-      for (std::size_t j = 0; j < 3; ++j) {
-        units[j] = r.rig().joints[j].servo.to_units(joints[j]);
-      }
-      EXPECT_TRUE(r.bus().activate(units));
-      return 0;
-    });
-    EXPECT_TRUE(server->start().ok());
-  }
-  SimulatedChip(const SimulatedChip&) = delete;
-  SimulatedChip& operator=(const SimulatedChip&) = delete;
-  SimulatedChip(SimulatedChip&&) = delete;
-  SimulatedChip& operator=(SimulatedChip&&) = delete;
-  ~SimulatedChip() { server->stop(); }
-
-  [[nodiscard]] std::string port() const { return server->slave_path(id); }
-  /// `f(device)` on the server's thread's side of the lock.
-  template <class F>
-  decltype(auto) inspect(F&& f) {
-    return server->with_rig([&](sim::SimRig& /*rig*/) {
-      return f(static_cast<sim::wire::Bno055Device&>(server->device(id)));
-    });
-  }
-  [[nodiscard]] Rotation truth() {
-    return server->with_rig([](sim::SimRig& r) { return r.model().q_thorax_humerus(); });
-  }
-
-  std::unique_ptr<sim::wire::WireServer> server;
-  sim::wire::DeviceId id{};
-};
 
 bno::CalibrationProfile distinctive_profile() {
   bno::CalibrationProfile p;
