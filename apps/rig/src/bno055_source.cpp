@@ -42,9 +42,7 @@ class Bno055Source final : public SampleSource {
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
   /// q_chip_remapped^-1: turns a remapped sample back into the chip's axes.
   Rotation q_remapped_chip_ = Rotation::identity();
-  std::optional<double> last_t_s_;
-  double next_reconnect_s_ = 0.0;
-  std::string reconnect_error_;
+  detail::SensorPolling<drivers::Bno055Sensor> polling_;
   std::string description_;
 };
 
@@ -127,15 +125,7 @@ Status Bno055Source::save_sensor_profile(const std::string& path) {
 }
 
 Status Bno055Source::poll(std::vector<SourceSample>& out) {
-  if (sensor_->fault() == DeviceFault::link_lost && clock_.now_s() >= next_reconnect_s_) {
-    // Setup-time, blocking for the reply timeouts: the display pauses.
-    Status st = sensor_->reconnect();
-    reconnect_error_ = st ? std::string() : st.error().message;
-    next_reconnect_s_ = clock_.now_s() + 1.0;
-  }
-  std::optional<OrientationSample> s = sensor_->read();
-  if (s && (!last_t_s_ || s->t_s != *last_t_s_)) {
-    last_t_s_ = s->t_s;
+  if (std::optional<OrientationSample> s = polling_.poll(*sensor_, clock_)) {
     SourceSample o;
     o.t_s = s->t_s;
     o.q_world_imu = s->q_world_imu * q_remapped_chip_;  // the chip's own axes
@@ -147,15 +137,11 @@ Status Bno055Source::poll(std::vector<SourceSample>& out) {
 }
 
 SourceStatus Bno055Source::status() const {
-  SourceStatus st;
-  st.now_s = clock_.now_s();
-  st.age_s = sensor_->age_s();
-  st.stale = sensor_->stale();
-  st.fault = sensor_->fault();
+  SourceStatus st = polling_.status(*sensor_, clock_);
   st.fault_message = sensor_->fault_message();
-  if (!reconnect_error_.empty()) {
-    st.fault_message +=
-        (st.fault_message.empty() ? "" : "; ") + std::string("reconnecting: ") + reconnect_error_;
+  if (!polling_.reconnect_error().empty()) {
+    st.fault_message += (st.fault_message.empty() ? "" : "; ") + std::string("reconnecting: ") +
+                        polling_.reconnect_error();
   }
   if (std::optional<drivers::bno055::CalibrationStatus> c = sensor_->calibration()) {
     st.sensor_calibration = c->sys;

@@ -4,13 +4,16 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
 
 #include "swingspin/core/result.hpp"
+#include "swingspin/core/seams.hpp"
 #include "swingspin/drivers/serial_port.hpp"
 #include "swingspin/rig/device_source.hpp"
+#include "swingspin/rig/source.hpp"
 
 namespace swingspin::rig::detail {
 
@@ -29,5 +32,45 @@ std::string up_name(const Eigen::Vector3d& up);
 /// NAME"; the source's own names the port: one "BNO055 on PORT: ..." in the
 /// end).
 std::string driver_detail(const std::string& message, const std::string& driver_name);
+
+/// What the BNO055 and HID sources do around their driver (a threaded
+/// orientation sensor: read(), fault(), reconnect(), age_s(), stale()): a
+/// lost link is re-opened from poll() at most once a second (setup-time:
+/// it blocks for the driver's reply timeouts, and the display pauses), and
+/// only a sample newer than the last one counts.
+template <class Sensor>
+class SensorPolling {
+ public:
+  /// Re-opens a lost link when due; then the newest sample, when it is new.
+  std::optional<OrientationSample> poll(Sensor& sensor, const Clock& clock) {
+    if (sensor.fault() == DeviceFault::link_lost && clock.now_s() >= next_reconnect_s_) {
+      Status st = sensor.reconnect();
+      reconnect_error_ = st ? std::string() : st.error().message;
+      next_reconnect_s_ = clock.now_s() + 1.0;
+    }
+    std::optional<OrientationSample> s = sensor.read();
+    if (!s || (last_t_s_ && s->t_s == *last_t_s_)) {
+      return std::nullopt;
+    }
+    last_t_s_ = s->t_s;
+    return s;
+  }
+  /// The status's part that comes from the driver: now, age, stale, fault.
+  SourceStatus status(const Sensor& sensor, const Clock& clock) const {
+    SourceStatus st;
+    st.now_s = clock.now_s();
+    st.age_s = sensor.age_s();
+    st.stale = sensor.stale();
+    st.fault = sensor.fault();
+    return st;
+  }
+  /// Why the last attempt to re-open the link failed; empty when it did not.
+  [[nodiscard]] const std::string& reconnect_error() const noexcept { return reconnect_error_; }
+
+ private:
+  std::optional<double> last_t_s_;
+  double next_reconnect_s_ = 0.0;
+  std::string reconnect_error_;
+};
 
 }  // namespace swingspin::rig::detail

@@ -35,9 +35,7 @@ class HidSource final : public SampleSource {
   drivers::SystemClock clock_;
   std::unique_ptr<drivers::HidOrientationSensor> sensor_;
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
-  std::optional<double> last_t_s_;
-  double next_reconnect_s_ = 0.0;
-  std::string reconnect_error_;
+  detail::SensorPolling<drivers::HidOrientationSensor> polling_;
   std::string description_;
 };
 
@@ -79,14 +77,7 @@ Result<std::unique_ptr<SampleSource>> HidSource::create(const std::string& path_
 }
 
 Status HidSource::poll(std::vector<SourceSample>& out) {
-  if (sensor_->fault() == DeviceFault::link_lost && clock_.now_s() >= next_reconnect_s_) {
-    Status st = sensor_->reconnect();
-    reconnect_error_ = st ? std::string() : st.error().message;
-    next_reconnect_s_ = clock_.now_s() + 1.0;
-  }
-  std::optional<OrientationSample> s = sensor_->read();
-  if (s && (!last_t_s_ || s->t_s != *last_t_s_)) {
-    last_t_s_ = s->t_s;
+  if (std::optional<OrientationSample> s = polling_.poll(*sensor_, clock_)) {
     SourceSample o;
     o.t_s = s->t_s;
     o.q_world_imu = s->q_world_imu;
@@ -97,15 +88,12 @@ Status HidSource::poll(std::vector<SourceSample>& out) {
 }
 
 SourceStatus HidSource::status() const {
-  SourceStatus st;
-  st.now_s = clock_.now_s();
-  st.age_s = sensor_->age_s();
-  st.stale = sensor_->stale();
-  st.fault = sensor_->fault();
+  SourceStatus st = polling_.status(*sensor_, clock_);
   if (st.fault == DeviceFault::link_lost) {
     st.fault_message =
-        "the HID device went away" +
-        (reconnect_error_.empty() ? std::string() : "; reconnecting: " + reconnect_error_);
+        "the HID device went away" + (polling_.reconnect_error().empty()
+                                          ? std::string()
+                                          : "; reconnecting: " + polling_.reconnect_error());
   }
   return st;
 }
