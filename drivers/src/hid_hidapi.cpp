@@ -1,5 +1,5 @@
 // HID devices through hidapi 0.13 (hidraw back end), with the 0.13 quirks
-// worked around (see hid_sensor.hpp and REFERENCE.md).
+// worked around (see hid_sensor.hpp and docs/HARDWARE.md).
 #include <fcntl.h>
 #include <hidapi/hidapi.h>
 #include <linux/hidraw.h>

@@ -1,7 +1,7 @@
 // The serial transport: choosing the port (path, symlink or USB identity),
 // choosing the backend, and the libserialport backend.
 //
-// libserialport 0.1.1 behaviour relied on (REFERENCE.md, and observed on
+// libserialport 0.1.1 behaviour relied on (docs/HARDWARE.md, and observed on
 // Debian 12 with strace): sp_get_port_by_name looks the port up in
 // /sys/class/tty/<name below /dev> (lstat, readlink), which pty slaves do
 // not have; sp_open and every sp_set_config read the modem lines with

@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fuzz_input.hpp"
-#include "swingspin/frames_cmd.hpp"
+#include "frames_cmd.hpp"
 
 namespace cli = swingspin::cli;
 

@@ -40,7 +40,7 @@ TEST(Bno055Protocol, WriteRequestCarriesLengthAndData) {
 }
 
 TEST(Bno055Protocol, DatasheetQuaternionExampleIsIdentity) {
-  // REFERENCE.md / section 3.6.5.5: BB 08 00 40 00 00 00 00 00 00.
+  // docs/HARDWARE.md / section 3.6.5.5: BB 08 00 40 00 00 00 00 00 00.
   const Bytes reply{0xBB, 0x08, 0x00, 0x40, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
   const ReadReply r = decode_read_reply(reply, 8);
   ASSERT_EQ(r.kind, ReadReply::Kind::data);

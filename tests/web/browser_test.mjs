@@ -54,7 +54,7 @@ function parseArgs(argv) {
   return out;
 }
 
-// Chromium as REFERENCE.md says it runs here (root, no network), with
+// Chromium as docs/HARDWARE.md says it runs here (root, no network), with
 // WebGL on SwiftShader (software) asked for explicitly rather than left to
 // a fallback that newer Chromium versions drop.
 const CHROMIUM_FLAGS = [

@@ -119,8 +119,9 @@ if [[ -n $url ]]; then
     test "$moving" -ge 2
   check "demo --web: the stream reached Codman's end pose" \
     test "$(tail -n 1 "$tmp/demo_events" | jq '.swing_spin.spin_deg < -80')" = true
-  check "demo --web: every sample is schema 1 from the simulated rig, calibrated" \
-    test "$(jq -s 'map(select(.schema == 1 and .source == "simulated rig" and .calibrated))
+  check "demo --web: every sample is schema 2 from the simulated rig, calibrated" \
+    test "$(jq -s 'map(select(.schema == 2 and .source == "rig" and
+                              .source_description == "simulated rig" and .calibrated))
                    | length' "$tmp/demo_events")" -eq "$n"
   check "demo --web: the samples' rig time only increases" \
     test "$(jq -s '[.[].t_s] as $t | [range(1; $t | length) | select($t[.] < $t[. - 1])]
@@ -129,7 +130,7 @@ if [[ -n $url ]]; then
     wait_for "$tmp/demo.out" '"event":"loop"' 120
   status=$(curl -s --max-time 30 "${url}status")
   check "demo --web: /status after the demo ($status)" \
-    test "$(jq -r '.schema' <<< "$status")" = 1
+    test "$(jq -r '.schema' <<< "$status")" = 2
   # The last pose stays on the page: a new page gets it at once, the axial
   # angle near -90 (Codman's end).
   stream "$url" 'true' 30 "$tmp/demo_last"

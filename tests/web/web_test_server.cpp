@@ -39,7 +39,7 @@
 #include <vector>
 
 #include "swingspin/core/readout.hpp"
-#include "swingspin/web/sample_json.hpp"
+#include "swingspin/json/sample_json.hpp"
 #include "swingspin/web/web_view.hpp"
 
 namespace {
@@ -95,7 +95,8 @@ int usage() {
 class Producer {
  public:
   Producer(swingspin::web::WebView& view, std::ofstream& log) : view_(view), log_(log) {
-    context_.source = "synthetic Codman sequence";
+    info_.source = "replay";
+    info_.source_description = "synthetic Codman sequence";
     pipeline_.set_mounting(swingspin::SensorMounting{});  // the sensor is the humerus
   }
 
@@ -104,7 +105,7 @@ class Producer {
     input.t_s = t_s;
     input.q_world_imu = codman(t_s);
     const swingspin::AnatomicalReadout r = pipeline_.update(input);
-    const nlohmann::json sample = swingspin::web::sample_json(t_s, r, context_);
+    const nlohmann::json sample = swingspin::json::sample_json(t_s, r, info_);
     if (log_.is_open()) {
       log_ << sample.dump() << '\n' << std::flush;
     }
@@ -119,7 +120,7 @@ class Producer {
  private:
   swingspin::web::WebView& view_;
   std::ofstream& log_;
-  swingspin::web::SampleContext context_;
+  swingspin::json::SampleInfo info_;
   swingspin::ReadoutPipeline pipeline_;
   double last_t_s_ = 0.0;
   long long count_ = 0;

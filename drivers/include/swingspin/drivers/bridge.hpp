@@ -37,7 +37,7 @@
 // requests are expected and ignored; from the Ack of step 4 on, every
 // Hello is a restart of the firmware.
 //
-// Lifecycle (DESIGN.md):
+// Lifecycle (docs/ARCHITECTURE.md):
 //  - open(): probes before anything moves: the procedure above (protocol
 //    version 1, enough channels for the rig, the reset cause), then
 //    SetConfig (frame period, heartbeat timeout, safe state, IMU stream),

@@ -1,4 +1,4 @@
-// ByteStream: the transport seam (DESIGN.md). A byte pipe to one device:
+// ByteStream: the transport seam (docs/ARCHITECTURE.md). A byte pipe to one device:
 // reads with a timeout, writes, drain and flush, and a vanished device
 // reported as link_lost, never as a silent timeout.
 //

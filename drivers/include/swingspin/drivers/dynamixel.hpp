@@ -7,7 +7,7 @@
 // Units: position counts (the rig's servo units for BusKind::dynamixel;
 // 4096 a turn), rounded to whole counts on the wire.
 //
-// Lifecycle (DESIGN.md):
+// Lifecycle (docs/ARCHITECTURE.md):
 //  - open(): probes before anything moves. Ping every id (a missing id is an
 //    error naming it and its joint); read each servo's Status Return Level
 //    (68), Return Delay Time (9, used in the reply deadlines), Operating

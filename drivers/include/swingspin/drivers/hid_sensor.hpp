@@ -2,7 +2,7 @@
 // sensors, HID Usage Tables Sensors page 0x20) through hidapi 0.13 on
 // Linux hidraw.
 //
-// hidapi 0.13 quirks handled here (REFERENCE.md): hid_open_path on a path
+// hidapi 0.13 quirks handled here (docs/HARDWARE.md): hid_open_path on a path
 // that is not a hidraw node crashes (fixed upstream in 0.14), so a path is
 // opened only when a fresh hid_enumerate lists it; hid_enumerate returns
 // NULL when there are no devices; hid_read_timeout returns 0 on timeout and

@@ -5,7 +5,7 @@
 // Units: pulse microseconds (the rig's servo units for BusKind::maestro),
 // sent as quarter-microseconds rounded to the nearest.
 //
-// Lifecycle (DESIGN.md):
+// Lifecycle (docs/ARCHITECTURE.md):
 //  - open(): probes before anything moves. Get Errors (answered: the link
 //    works; reading clears what was latched before we came, kept in
 //    errors_at_open()), the speed and acceleration limits of each channel

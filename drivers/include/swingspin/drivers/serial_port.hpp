@@ -5,7 +5,7 @@
 //  - libserialport (0.1.1 on Debian 12) for real ports: ttyUSB (FTDI, CP210x),
 //    ttyACM (the Maestro's CDC ports), ttyS, ttyAMA;
 //  - posix-tty, POSIX termios on the file descriptor, for pseudo-terminals,
-//    which libserialport 0.1.1 cannot open (REFERENCE.md: it looks the port
+//    which libserialport 0.1.1 cannot open (docs/HARDWARE.md: it looks the port
 //    up in /sys/class/tty and reads modem lines a pty does not have). The
 //    simulated devices of `swingspin sim` live on ptys.
 // `automatic` uses libserialport, and falls back to posix-tty only when the
@@ -17,7 +17,7 @@
 // up reads nothing and fails its ioctls with EIO, and that is what both
 // backends look for. Link loss is latched: every later call returns
 // link_lost at once, and the owner reconnects by opening the port again
-// (DESIGN.md: Reconnecting -> Inactive).
+// (docs/ARCHITECTURE.md: Reconnecting -> Inactive).
 //
 // Each open port holds an advisory exclusive lock (flock) on the device, so
 // two swingspin processes cannot drive one servo bus; libserialport 0.1.1

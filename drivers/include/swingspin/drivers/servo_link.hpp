@@ -2,7 +2,7 @@
 // BridgeBus) share: the stream and its opener, the open / reconnect /
 // clear_fault scaffolding around each driver's own probe, bounded retries
 // per transaction, the consecutive-failure threshold that latches a fault,
-// the device lifecycle of DESIGN.md (Unconfigured -> Inactive -> Active;
+// the device lifecycle of docs/ARCHITECTURE.md (Unconfigured -> Inactive -> Active;
 // Fault latched; lost link -> Reconnecting -> Inactive), the periodic
 // health check folded into target writes, the counters and status, and the
 // last error message.

@@ -36,7 +36,7 @@
 // read_positions() gives the last accepted command (as a pulse driver can),
 // nullopt before the first one. While faulted there is no reading.
 //
-// Lifecycle (DESIGN.md): starts Inactive; activate() -> Active with the
+// Lifecycle (docs/ARCHITECTURE.md): starts Inactive; activate() -> Active with the
 // command seeded; deactivate() -> Inactive; inject_fault() -> Fault
 // (latched: writes fail, the servos go limp and hold) until clear_fault()
 // -> Inactive (never straight back to Active).
@@ -75,7 +75,7 @@ struct ServoDynamics {
 };
 
 /// The defaults by bus kind: hobby servos (bridge_pwm, maestro) 20 ms lag
-/// and 5 us deadband (SG90 class, REFERENCE.md); Dynamixel 10 ms lag (an
+/// and 5 us deadband (SG90 class, docs/HARDWARE.md); Dynamixel 10 ms lag (an
 /// assumed figure for an X-series in position mode, not a datasheet value)
 /// and a 1 count deadband. Speed factor 1.0 for both.
 ServoDynamics default_dynamics(BusKind bus) noexcept;
