@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "fuzz_input.hpp"
 #include "frames_cmd.hpp"
+#include "fuzz_input.hpp"
 
 namespace cli = swingspin::cli;
 
