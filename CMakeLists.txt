@@ -34,8 +34,13 @@ find_program(SWINGSPIN_CCACHE ccache)
 if(SWINGSPIN_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   # base_dir: paths inside the checkout are hashed relative to the build
   # directory, so a second clone (CI's) reuses the first one's objects.
+  # nohashdir: trees built with debug information (asan, fuzz) would
+  # otherwise hash the build directory too, and a second clone would miss
+  # every object (the debug information then names the first clone's
+  # folder, which only a debugger sees).
   set(CMAKE_CXX_COMPILER_LAUNCHER
-      ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} ${SWINGSPIN_CCACHE})
+      ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=true
+      ${SWINGSPIN_CCACHE})
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
