@@ -341,13 +341,17 @@ ConnectionStream* HttpConnections::current() noexcept {
 }
 
 void HttpConnections::refuse(socket_t sock) {
+  // Counted before the answer goes out, so whoever has read the 503 finds
+  // it in the counts.
+  {
+    const std::lock_guard lock(counts_mutex_);
+    ++counts_.refused;
+  }
   // Never blocks the accepting thread: what the socket takes now is sent.
   [[maybe_unused]] const ssize_t n =
       ::send(sock, kBusy.data(), kBusy.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
   ::shutdown(sock, SHUT_RDWR);
   ::close(sock);
-  const std::lock_guard lock(counts_mutex_);
-  ++counts_.refused;
 }
 
 bool HttpConnections::process_and_close_socket(socket_t sock) {
