@@ -286,14 +286,11 @@ int run_demo(const DemoOptions& options) {
     json d = move_json("direct", "swing then spin to the end pose", *direct, start);
     d["from_codman_end_deg"] = agree_deg;
     print_json(d);
-    print_json(event("loop", {{"ticks", st.ticks},
-                              {"overruns", st.overruns},
-                              {"tick_median_us", 1e6 * st.tick_median_s},
-                              {"tick_p99_us", 1e6 * st.tick_p99_s},
-                              {"tick_max_us", 1e6 * st.tick_max_s},
-                              {"rig_time_s", s.time_s()},
-                              {"wall_time_s", s.wall_s()},
-                              {"speedup", speedup}}));
+    json loop = loop_stats_json(st, s.paced());
+    loop["rig_time_s"] = s.time_s();
+    loop["wall_time_s"] = s.wall_s();
+    loop["speedup"] = speedup;
+    print_json(event("loop", loop));
     keep_serving(view->get(), hold);
     return 0;
   }
@@ -323,11 +320,11 @@ int run_demo(const DemoOptions& options) {
       "  deadband, about 0.5 deg, is the accuracy of this model).\n\n",
       agree_deg);
   std::printf(
-      "Loop: %llu ticks at %.0f Hz, %llu overruns; tick median %.1f us, p99 %.1f us, "
-      "max %.1f us;\n      %.1f s of rig time in %.3f s (%.0fx real time)\n",
+      "Loop: %llu ticks at %.0f Hz, %llu overruns;\n      %s;\n      %.1f s of rig time in %.3f "
+      "s (%.0fx real time)\n",
       static_cast<unsigned long long>(st.ticks), options.rate_hz,
-      static_cast<unsigned long long>(st.overruns), 1e6 * st.tick_median_s, 1e6 * st.tick_p99_s,
-      1e6 * st.tick_max_s, s.time_s(), s.wall_s(), speedup);
+      static_cast<unsigned long long>(st.overruns), loop_stats_text(st, s.paced()).c_str(),
+      s.time_s(), s.wall_s(), speedup);
   if (*view != nullptr) {
     std::printf("\nThe browser view stays at %s; Ctrl-C quits.\n", (*view)->url().c_str());
     std::fflush(stdout);

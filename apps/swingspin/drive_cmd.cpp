@@ -205,6 +205,7 @@ int run_drive(const DriveOptions& options) {
     summary["peak_speed_deg_s"] =
         nlohmann::json::array({rad_to_deg(peak[0]), rad_to_deg(peak[1]), rad_to_deg(peak[2])});
     summary["overruns"] = st.overruns;
+    summary["loop"] = loop_stats_json(st, s.paced());
     std::cout << summary.dump() << '\n';
   } else {
     std::printf("\nSummary: %zu move%s, worst orientation error %.3f deg, %.2f s of rig time\n",
@@ -215,6 +216,9 @@ int run_drive(const DriveOptions& options) {
                   rig->joints[i].name.c_str(), rad_to_deg(peak[i]),
                   rad_to_deg(rig->joints[i].max_speed_rad_s));
     }
+    std::printf(
+        "  loop: %llu ticks, %llu overruns; %s\n", static_cast<unsigned long long>(st.ticks),
+        static_cast<unsigned long long>(st.overruns), loop_stats_text(st, s.paced()).c_str());
   }
   return 0;
 }

@@ -26,4 +26,28 @@ std::string isb_columns(const Rotation& q_thorax_humerus) {
                      rad_to_deg(a.axial_rad), near_singular(a) ? "*" : " ");
 }
 
+nlohmann::json loop_stats_json(const drivers::LoopStats& stats, bool paced) {
+  const auto us_or_null = [paced](double s) { return paced ? nlohmann::json(1e6 * s) : nullptr; };
+  return {{"ticks", stats.ticks},
+          {"overruns", stats.overruns},
+          {"tick_median_us", 1e6 * stats.tick_median_s},
+          {"tick_p99_us", 1e6 * stats.tick_p99_s},
+          {"tick_max_us", 1e6 * stats.tick_max_s},
+          {"wake_latency_median_us", us_or_null(stats.wake_latency_median_s)},
+          {"wake_latency_p99_us", us_or_null(stats.wake_latency_p99_s)},
+          {"wake_latency_max_us", us_or_null(stats.wake_latency_max_s)}};
+}
+
+std::string loop_stats_text(const drivers::LoopStats& stats, bool paced) {
+  std::string text =
+      rig::format("tick median %.1f us, p99 %.1f us, max %.1f us", 1e6 * stats.tick_median_s,
+                  1e6 * stats.tick_p99_s, 1e6 * stats.tick_max_s);
+  if (paced) {
+    text += rig::format("; woke median %.0f us, p99 %.0f us, max %.0f us late",
+                        1e6 * stats.wake_latency_median_s, 1e6 * stats.wake_latency_p99_s,
+                        1e6 * stats.wake_latency_max_s);
+  }
+  return text;
+}
+
 }  // namespace swingspin::app

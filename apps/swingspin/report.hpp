@@ -5,8 +5,11 @@
 
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "swingspin/core/rotation.hpp"
 #include "swingspin/core/swing_spin.hpp"
+#include "swingspin/drivers/rt_loop.hpp"
 
 namespace swingspin::app {
 
@@ -17,5 +20,15 @@ SwingSpin relative_to_start(const Rotation& start, const Rotation& now);
 /// "plane elev axial" in degrees, fixed width, '*' after a pose within
 /// 5 deg of a singular one (hanging or overhead).
 std::string isb_columns(const Rotation& q_thorax_humerus);
+
+/// The loop's figures for the `loop` (demo) and `summary` (drive) events:
+/// ticks, overruns, the time inside the tick and, when the loop slept to
+/// the wall clock (`paced`), how late each tick woke past its deadline
+/// (wake_latency_{median,p99,max}_us; null when it ran as fast as it goes).
+nlohmann::json loop_stats_json(const drivers::LoopStats& stats, bool paced);
+
+/// The same for people: "tick median 1.2 us, p99 3.4 us, max 9.9 us" and,
+/// when paced, "; woke median 55 us, p99 120 us, max 900 us late".
+std::string loop_stats_text(const drivers::LoopStats& stats, bool paced);
 
 }  // namespace swingspin::app

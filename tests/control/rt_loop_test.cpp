@@ -180,6 +180,40 @@ TEST(RtLoop, StatsGiveTheMedianP99AndMaxOfTheLateness) {
   EXPECT_LE(s.tick_p99_s, s.tick_max_s);
 }
 
+// A simulated clock paced to the wall clock (what `--realtime` runs on)
+// keeps exact simulated time, so its own now_s() says every tick woke on
+// time; the loop asks the clock how late the wake-up really was. Here a
+// clock whose sleeps wake 3 ms of "wall" time late on every fifth tick and
+// 1 ms on the others.
+class LateWakingClock final : public Clock {
+ public:
+  [[nodiscard]] double now_s() const noexcept override { return sim_.now_s(); }
+  void sleep_until(double t_s) noexcept override {
+    sim_.sleep_until(t_s);
+    ++sleeps_;
+  }
+  [[nodiscard]] double wake_lateness_s(double /*deadline_s*/) const noexcept override {
+    return sleeps_ % 5 == 0 ? 3e-3 : 1e-3;
+  }
+
+ private:
+  sim::SimClock sim_;
+  std::uint64_t sleeps_ = 0;
+};
+
+TEST(RtLoop, TheWakeUpLatencyIsTheSleepingClocksOwn) {
+  LateWakingClock clock;
+  RtLoop loop(clock, kPeriod, 1024);
+  std::size_t n = 0;
+  (void)loop.run([&]() noexcept { return ++n < 100; });
+  const LoopStats s = loop.stats();
+  EXPECT_EQ(s.ticks, 100U);
+  EXPECT_EQ(s.overruns, 0U);  // the simulated time itself kept the grid
+  EXPECT_DOUBLE_EQ(s.wake_latency_median_s, 1e-3);
+  EXPECT_DOUBLE_EQ(s.wake_latency_p99_s, 3e-3);
+  EXPECT_DOUBLE_EQ(s.wake_latency_max_s, 3e-3);
+}
+
 TEST(RtLoop, StatsCoverTheNewestTicksWhenTheCapacityIsExceeded) {
   sim::SimClock clock;
   RtLoop loop(clock, kPeriod, 16);

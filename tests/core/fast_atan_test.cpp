@@ -97,8 +97,9 @@ TEST(FastAtan2, EdgesAreExact) {
   EXPECT_EQ(detail::atan2_right_half(-1.0, 0.0), -std::numbers::pi / 2.0);
   EXPECT_EQ(2.0 * detail::atan2_right_half(1.0, 0.0), std::numbers::pi);
   EXPECT_EQ(detail::atan2_right_half(1e-8, 1.0), 1e-8);
-  EXPECT_EQ(detail::atan2_right_half(INFINITY, 1.0), std::numbers::pi / 2.0);
-  EXPECT_EQ(detail::atan2_right_half(1.0, INFINITY), 0.0);
+  EXPECT_EQ(detail::atan2_right_half(std::numeric_limits<double>::infinity(), 1.0),
+            std::numbers::pi / 2.0);
+  EXPECT_EQ(detail::atan2_right_half(1.0, std::numeric_limits<double>::infinity()), 0.0);
 }
 
 }  // namespace

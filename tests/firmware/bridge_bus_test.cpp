@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -527,7 +528,7 @@ TEST(BridgeBus, TargetsOutsideTheRangeOrNotFiniteAreRefusedBeforeTheWire) {
   const std::size_t frames = w.fake.received.size();
   EXPECT_FALSE(bus->write_targets({2500.1, 1500.0, 1500.0}));
   EXPECT_FALSE(bus->write_targets({1500.0, std::nan(""), 1500.0}));
-  EXPECT_FALSE(bus->write_targets({1500.0, 1500.0, -INFINITY}));
+  EXPECT_FALSE(bus->write_targets({1500.0, 1500.0, -std::numeric_limits<double>::infinity()}));
   EXPECT_EQ(w.fake.received.size(), frames);
   EXPECT_EQ(bus->counters().rejected_targets, 3U);
   EXPECT_EQ(bus->state(), DeviceState::active);

@@ -68,6 +68,16 @@ timeout 180 "$bin" drive --rig "$repo/rigs/gimbal_yxy.toml" --port "$tmp/links/b
 moves=$(grep -c '"event":"move"' "$tmp/drive.out")
 ((moves == 4)) || die "drive made $moves moves, not 4"
 printf 'ok   drive through the firmware bridge: 4 moves\n'
+# A hardware session's loop sleeps to the wall clock: its summary says how
+# late the ticks woke (microseconds; never negative, the median within
+# the maximum).
+summary=$(grep '"event":"summary"' "$tmp/drive.out")
+jq -e '.loop | (.wake_latency_median_us | type) == "number" and .wake_latency_median_us >= 0
+        and .wake_latency_median_us <= .wake_latency_p99_us
+        and .wake_latency_p99_us <= .wake_latency_max_us and .ticks > 100' \
+  <<< "$summary" > /dev/null || die "the summary's loop figures: $summary"
+printf 'ok   the summary gives the loop wake-up latency (median %s us)\n' \
+  "$(jq '.loop.wake_latency_median_us | round' <<< "$summary")"
 
 # The model settles after the last command: wait for a status line (one
 # every 0.5 s) that shows Codman's end on the Y-X-Y gimbal, plane any,

@@ -152,7 +152,7 @@ class FakeBus final : public ServoBus {
 
   /// What HardwareParts::reconnect does for the real drivers: clears the
   /// fault, lands Inactive.
-  Status reconnect() {
+  Status reconnect() override {
     log_.add(log_.power ? "reconnect" : "reconnect unpowered");
     state_ = DeviceState::inactive;
     fault_ = DeviceFault::none;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -302,7 +303,7 @@ TEST(Ahrs, IgnoresNonFiniteAndOutOfOrderSamples) {
   EXPECT_EQ(ahrs.update(bad), AhrsStep::rejected_non_finite);
   bad = s;
   bad.t_s = 1.01;
-  bad.mag_uT = Eigen::Vector3d(INFINITY, 0, 0);
+  bad.mag_uT = Eigen::Vector3d(std::numeric_limits<double>::infinity(), 0, 0);
   EXPECT_EQ(ahrs.update(bad), AhrsStep::rejected_non_finite);
   bad = s;
   bad.gyro_rad_s = Eigen::Vector3d(1, 0, 0);

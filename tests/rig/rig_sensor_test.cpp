@@ -307,7 +307,9 @@ TEST(RigSensor, AProfileNotSavedYetIsAWarningAndTheDefaultSaveTarget) {
 // assigned here, for uninitialised (a known false -Wmaybe-uninitialized of
 // std::optional<std::string>); the two tests below only assign them.
 #pragma GCC diagnostic push
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 // The BNO055's options name a BNO055: with another sensor, or the
 // simulated rig, they are usage errors (exit status 2 in the commands).

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -160,7 +161,7 @@ TEST(DebounceConfigCheck, RejectsNegativeNonFiniteAndHugeTimesNamingTheField) {
   };
   fails({-0.001, 0.05}, "assert_stable_s");
   fails({std::nan(""), 0.05}, "assert_stable_s");
-  fails({0.002, INFINITY}, "release_stable_s");
+  fails({0.002, std::numeric_limits<double>::infinity()}, "release_stable_s");
   fails({0.002, 10.5}, "release_stable_s");
 }
 

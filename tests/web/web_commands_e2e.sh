@@ -128,6 +128,11 @@ if [[ -n $url ]]; then
                    | length' "$tmp/demo_events")" -eq 0
   check "demo --web: the demo runs to its end and the view stays up" \
     wait_for "$tmp/demo.out" '"event":"loop"' 120
+  # The view paces the demo to the wall clock: the loop's wake-up latency
+  # is measured (a number), where the unpaced demo below has none.
+  check "demo --web: the loop event gives the ticks' wake-up latency" \
+    test "$(grep '"event":"loop"' "$tmp/demo.out" |
+            jq '(.wake_latency_p99_us | type) == "number" and .wake_latency_p99_us >= 0')" = true
   status=$(curl -s --max-time 30 "${url}status")
   check "demo --web: /status after the demo ($status)" \
     test "$(jq -r '.schema' <<< "$status")" = 2
@@ -143,6 +148,13 @@ timeout 20 tail --pid="$demo_pid" -f /dev/null
 wait "$demo_pid"
 check "demo --web: Ctrl-C ends it with status 0" test $? -eq 0
 pids=()
+
+# --- an unpaced demo -----------------------------------------------------------------
+# As fast as the simulated clock goes: no wake-up to be late, so null.
+timeout 60 "$bin" demo --json > "$tmp/fast.out" 2> "$tmp/fast.err"
+check "demo --json (not paced): the loop's wake-up latency is null" \
+  test "$(grep '"event":"loop"' "$tmp/fast.out" |
+          jq '.wake_latency_median_us == null and .ticks > 100 and .speedup > 1')" = true
 
 # --- the view's options -----------------------------------------------------------
 timeout 20 "$bin" demo --web-address 0.0.0.0 --web-port 0 > /dev/null 2> "$tmp/remote.err"

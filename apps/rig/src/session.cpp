@@ -26,6 +26,10 @@ class PacedClock final : public Clock {
     wall_.sleep_until(wall0_ + t_s);
     sim_.sleep_until(t_s);
   }
+  /// The wall clock's lateness: how late the paced loop really woke.
+  [[nodiscard]] double wake_lateness_s(double deadline_s) const noexcept override {
+    return wall_.now_s() - (wall0_ + deadline_s);
+  }
 
  private:
   sim::SimClock& sim_;

@@ -41,6 +41,13 @@ class Clock {
   [[nodiscard]] virtual double now_s() const noexcept = 0;
   /// Blocks until now_s() >= t_s (a simulated clock simply advances).
   virtual void sleep_until(double t_s) noexcept = 0;
+  /// How late the last sleep_until(deadline_s) woke, in seconds of the
+  /// clock that slept: now_s() - deadline_s for a clock that sleeps on its
+  /// own time. A simulated clock paced to the wall clock reports the wall
+  /// clock's lateness (its own time is exact by construction).
+  [[nodiscard]] virtual double wake_lateness_s(double deadline_s) const noexcept {
+    return now_s() - deadline_s;
+  }
 };
 
 /// Device lifecycle (docs/ARCHITECTURE.md): Unconfigured -> Inactive -> Active ->

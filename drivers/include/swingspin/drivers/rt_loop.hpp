@@ -80,11 +80,11 @@ class RtLoop {
     std::uint64_t n = 0;
     while (!stop_.load(std::memory_order_relaxed)) {
       clock_.sleep_until(deadline_);
-      const double started = clock_.now_s();
+      const double late_s = clock_.wake_lateness_s(deadline_);
       const auto t0 = std::chrono::steady_clock::now();
       const bool go_on = tick();
       const auto t1 = std::chrono::steady_clock::now();
-      record(started - deadline_, std::chrono::duration<double>(t1 - t0).count());
+      record(late_s, std::chrono::duration<double>(t1 - t0).count());
       ++n;
       deadline_ += period_s_;
       // A tick that ends past the next deadline has overrun: count the

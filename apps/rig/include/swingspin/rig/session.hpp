@@ -137,6 +137,10 @@ class RigSession {
   /// Wall-clock seconds spent in moves (planning included) and holds, for
   /// the speed-up over real time.
   [[nodiscard]] double wall_s() const noexcept { return wall_s_; }
+  /// True when the loop sleeps to the wall clock (hardware, or a simulated
+  /// rig with SessionOptions::realtime): only then do the loop's wake-up
+  /// latencies mean anything.
+  [[nodiscard]] bool paced() const noexcept { return pacing_ != nullptr; }
   [[nodiscard]] Controller& controller() noexcept { return *controller_; }
   /// True on hardware (or simulated devices on the wire); false in process.
   [[nodiscard]] bool is_hardware() const noexcept { return sim_ == nullptr; }
