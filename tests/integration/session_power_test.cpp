@@ -150,7 +150,7 @@ class FakeBus final : public ServoBus {
   [[nodiscard]] DeviceState state() const noexcept override { return state_; }
   [[nodiscard]] DeviceFault fault() const noexcept override { return fault_; }
 
-  /// What HardwareParts::reconnect does for the real drivers: clears the
+  /// What the real drivers' reconnect does (through recover()): clears the
   /// fault, lands Inactive.
   Status reconnect() override {
     log_.add(log_.power ? "reconnect" : "reconnect unpowered");
@@ -158,6 +158,9 @@ class FakeBus final : public ServoBus {
     fault_ = DeviceFault::none;
     return {};
   }
+  /// The real drivers' clear_fault probes the device again as reconnect
+  /// does; the fake logs it alike.
+  Status clear_fault() override { return reconnect(); }
   /// The unpowered arm drops: the servos stand elsewhere than commanded.
   void sag(const Units& to) { pos_ = to; }
   [[nodiscard]] const Units& position() const noexcept { return pos_; }
@@ -203,7 +206,6 @@ std::unique_ptr<FakeRig> open_fake_rig(bool feedback, bool estop_pressed = false
   auto estop = std::make_unique<FakeEstop>();
   f->bus = bus.get();
   f->estop = estop.get();
-  FakeBus* raw = bus.get();
   parts.bus = std::move(bus);
   parts.estop = std::move(estop);
   parts.power = std::make_unique<FakePower>(f->log);
@@ -213,7 +215,6 @@ std::unique_ptr<FakeRig> open_fake_rig(bool feedback, bool estop_pressed = false
   if (!estop_pressed) {
     parts.power->set(true);
   }
-  parts.reconnect = [raw]() { return raw->reconnect(); };
   parts.description = feedback ? "fake Dynamixel" : "fake Maestro";
   swingspin::rig::SessionOptions so;
   so.rate_hz = 100.0;

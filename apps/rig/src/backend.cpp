@@ -62,10 +62,6 @@ Result<HardwareParts> open_servos(const RigDescription& rig, const rigfile::Serv
       if (!bus) {
         return Error{bus.error().code, "Maestro on " + *opened + ": " + bus.error().message};
       }
-      drivers::MaestroBus* raw = bus->get();
-      parts.reconnect = [raw]() {
-        return raw->state() == DeviceState::fault ? raw->clear_fault() : raw->reconnect();
-      };
       parts.bus = std::move(bus).value();
       parts.description = "Maestro on " + *opened;
       return parts;
@@ -77,10 +73,6 @@ Result<HardwareParts> open_servos(const RigDescription& rig, const rigfile::Serv
       if (!bus) {
         return Error{bus.error().code, "Dynamixel bus on " + *opened + ": " + bus.error().message};
       }
-      drivers::DynamixelBus* raw = bus->get();
-      parts.reconnect = [raw]() {
-        return raw->state() == DeviceState::fault ? raw->clear_fault() : raw->reconnect();
-      };
       parts.bus = std::move(bus).value();
       parts.description = "Dynamixel bus on " + *opened;
       return parts;
@@ -93,10 +85,6 @@ Result<HardwareParts> open_servos(const RigDescription& rig, const rigfile::Serv
         return Error{bus.error().code,
                      "the firmware bridge on " + *opened + ": " + bus.error().message};
       }
-      drivers::BridgeBus* raw = bus->get();
-      parts.reconnect = [raw]() {
-        return raw->state() == DeviceState::fault ? raw->clear_fault() : raw->reconnect();
-      };
       parts.bus = std::move(bus).value();
       parts.description = "the firmware bridge on " + *opened;
       return parts;

@@ -146,13 +146,12 @@ Status RigSession::reconnect_devices() {
       (hw_.bus->state() != DeviceState::reconnecting && hw_.bus->state() != DeviceState::fault)) {
     return {};
   }
-  if (!hw_.reconnect) {
-    return Error{ErrorCode::io, description_ + ": the link is lost and cannot be re-opened"};
-  }
   if (may_power()) {
     set_power(true);  // a Dynamixel answers only when powered
   }
-  return hw_.reconnect();
+  // The bus's own lifecycle face: reconnect() after a lost link,
+  // clear_fault() in Fault, each landing Inactive (never Active).
+  return hw_.bus->recover();
 }
 
 Status RigSession::recover() {

@@ -39,9 +39,6 @@ struct HardwareParts {
   std::unique_ptr<DigitalInput> estop;  ///< optional: latches the stop when asserted
   /// optional: servo power, off on stop and fault, on again by recover()
   std::unique_ptr<DigitalOutput> power;
-  /// Re-opens the bus after a lost link, or clears its latched fault
-  /// (setup-time; lands in Inactive).
-  std::function<Status()> reconnect;
   std::string description;  ///< for the user: "Maestro on /dev/ttyACM0"
 };
 
