@@ -43,6 +43,9 @@ Result<Target> target_from_options(const DriveOptions& o, PlanMode mode) {
                  "--sequence"};
   }
   if (!o.isb_deg.empty()) {
+    if (auto s = check_isb_deg(o.isb_deg[0], o.isb_deg[1], o.isb_deg[2]); !s) {
+      return Error{s.error().code, "--isb: " + s.error().message};
+    }
     return Target{rotation_from_isb(deg_to_rad(o.isb_deg[0]), deg_to_rad(o.isb_deg[1]),
                                     deg_to_rad(o.isb_deg[2])),
                   mode, format("ISB %.1f %.1f %.1f", o.isb_deg[0], o.isb_deg[1], o.isb_deg[2])};
@@ -56,6 +59,9 @@ Result<Target> target_from_options(const DriveOptions& o, PlanMode mode) {
     return Target{*r, mode, "quaternion"};
   }
   if (!o.axis_angle.empty()) {
+    if (auto s = check_rotation_angle_deg(o.axis_angle[3], "--axis-angle"); !s) {
+      return s.error();
+    }
     auto r = Rotation::from_axis_angle({o.axis_angle[0], o.axis_angle[1], o.axis_angle[2]},
                                        deg_to_rad(o.axis_angle[3]));
     if (!r) {

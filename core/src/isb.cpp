@@ -1,6 +1,8 @@
 #include "swingspin/core/isb.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "swingspin/core/angles.hpp"
 
@@ -36,6 +38,63 @@ IsbAngles isb_from_rotation(const Rotation& q_thorax_humerus) noexcept {
   out.plane_rad = wrap_angle_rad(out.plane_rad);
   out.axial_rad = wrap_angle_rad(out.axial_rad);
   return out;
+}
+
+namespace {
+
+std::string degrees_text(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+Status check_finite_deg(double v, std::string_view what) {
+  if (!std::isfinite(v)) {
+    return Error{ErrorCode::non_finite,
+                 std::string(what) + " " + degrees_text(v) + " deg is not a finite number"};
+  }
+  return {};
+}
+
+Status check_within(double v, std::string_view what, double max_deg) {
+  if (auto s = check_finite_deg(v, what); !s) {
+    return s;
+  }
+  if (std::abs(v) > max_deg) {
+    const std::string limit = degrees_text(max_deg);
+    return Error{
+        ErrorCode::out_of_range,
+        std::string(what) + " " + degrees_text(v) + " deg is beyond " +
+            (max_deg == kMaxTargetAngle_deg ? std::string("a full turn") : limit + " deg") +
+            ": give it within -" + limit + ".." + limit + " deg"};
+  }
+  return {};
+}
+
+Status check_within_a_turn(double v, std::string_view what) {
+  return check_within(v, what, kMaxTargetAngle_deg);
+}
+
+}  // namespace
+
+Status check_isb_deg(double plane_deg, double elevation_deg, double axial_deg) {
+  if (auto s = check_within_a_turn(plane_deg, "ISB plane of elevation"); !s) {
+    return s;
+  }
+  if (auto s = check_finite_deg(elevation_deg, "ISB elevation"); !s) {
+    return s;
+  }
+  if (elevation_deg < 0.0 || elevation_deg > 180.0) {
+    return Error{ErrorCode::out_of_range,
+                 "ISB elevation " + degrees_text(elevation_deg) +
+                     " deg is outside 0..180 deg (0 = arm hanging, 180 = straight up); to move "
+                     "the arm backwards use plane of elevation -90 with a positive elevation"};
+  }
+  return check_within_a_turn(axial_deg, "ISB axial rotation");
+}
+
+Status check_rotation_angle_deg(double angle_deg, std::string_view what, double max_deg) {
+  return check_within(angle_deg, std::string(what) + ": the angle", max_deg);
 }
 
 }  // namespace swingspin

@@ -318,9 +318,10 @@ TEST_P(SessionPower, EstopCutsThePowerAndRecoverPowersTheServosBeforeReactivatin
   EXPECT_THAT(f->log.power_states, ElementsAre(true, false, true));
   EXPECT_EQ(f->log.unpowered_motion, 0) << "motion was commanded to unpowered servos";
   EXPECT_EQ(f->log.unpowered_activations, 0);
-  EXPECT_THAT(f->log.events,
-              ElementsAre("power on", "activate", "write", "power off", "write unpowered",
-                          "deactivate", "power on", "activate", "write"));
+  // The hold ends on the tick the e-stop latched (no further write to the
+  // unpowered servos).
+  EXPECT_THAT(f->log.events, ElementsAre("power on", "activate", "write", "power off", "deactivate",
+                                         "power on", "activate", "write"));
 }
 
 TEST_P(SessionPower, AnEstopPressedAtOpenRefusesTheSessionUnpowered) {
@@ -423,9 +424,10 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   ASSERT_TRUE(ok) << ok.error().message;
   EXPECT_TRUE(f->log.power);
   EXPECT_EQ(s.controller().state(), ControllerState::idle);
-  EXPECT_THAT(f->log.events,
-              ElementsAre("power on", "activate", "write", "power off", "write unpowered",
-                          "reconnect unpowered", "power on", "activate"));
+  // The first hold ends on the tick the e-stop latched; the second, begun
+  // stopped, holds on and its failed write faults the bus.
+  EXPECT_THAT(f->log.events, ElementsAre("power on", "activate", "write", "power off",
+                                         "reconnect unpowered", "power on", "activate"));
   EXPECT_THAT(f->log.power_states, ElementsAre(true, false, true));
   auto again = s.move_joints(small_step(f->rig, s.controller().command_rad(), 0.05));
   ASSERT_TRUE(again) << again.error().message;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "kinematics_reference.hpp"
@@ -168,6 +169,44 @@ TEST(IsbAngles, PosesWithinTheToleranceOfSingularAreFlaggedAndStillReproduce) {
       isb_from_rotation(Rotation::from_matrix(ry(0.4) * rx(-e) * ry(-1.1)).value());
   EXPECT_FALSE(got.singular);
   EXPECT_NEAR(got.elevation_rad, e, 1e-15);
+}
+
+// The one check of a target in ISB degrees: the ranges are the ISB
+// convention's (elevation 0..180) and a full turn either way for the
+// others; NaN and infinities are non_finite, and every message names the
+// angle as a person gave it.
+TEST(IsbAngles, TargetsOutsideTheirRangesAreRefusedNamingTheAngle) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(check_isb_deg(0.0, 0.0, 0.0).ok());
+  EXPECT_TRUE(check_isb_deg(-360.0, 180.0, 360.0).ok());
+  EXPECT_TRUE(check_isb_deg(90.0, 90.0, -90.0).ok());
+  const struct {
+    double plane, elevation, axial;
+    ErrorCode code;
+    const char* says;
+  } bad[] = {
+      {0.0, 180.001, 0.0, ErrorCode::out_of_range, "ISB elevation 180.001 deg is outside 0..180"},
+      {0.0, -0.5, 0.0, ErrorCode::out_of_range, "ISB elevation -0.5 deg is outside 0..180"},
+      {0.0, 1e308, 0.0, ErrorCode::out_of_range, "ISB elevation 1e+308 deg"},
+      {360.5, 10.0, 0.0, ErrorCode::out_of_range, "ISB plane of elevation 360.5 deg is beyond"},
+      {0.0, 10.0, -1e308, ErrorCode::out_of_range, "ISB axial rotation -1e+308 deg is beyond"},
+      {nan, 10.0, 0.0, ErrorCode::non_finite, "ISB plane of elevation nan deg is not a finite"},
+      {0.0, inf, 0.0, ErrorCode::non_finite, "ISB elevation inf deg is not a finite"},
+      {0.0, 10.0, -inf, ErrorCode::non_finite, "ISB axial rotation -inf deg is not a finite"},
+  };
+  for (const auto& b : bad) {
+    const Status s = check_isb_deg(b.plane, b.elevation, b.axial);
+    ASSERT_FALSE(s.ok()) << b.says;
+    EXPECT_EQ(s.error().code, b.code) << s.error().message;
+    EXPECT_NE(s.error().message.find(b.says), std::string::npos) << s.error().message;
+  }
+  EXPECT_TRUE(check_rotation_angle_deg(-360.0, "--axis-angle").ok());
+  const Status far = check_rotation_angle_deg(400.0, "--axis-angle");
+  ASSERT_FALSE(far.ok());
+  EXPECT_EQ(far.error().code, ErrorCode::out_of_range);
+  EXPECT_NE(far.error().message.find("--axis-angle: the angle 400 deg"), std::string::npos);
+  EXPECT_EQ(check_rotation_angle_deg(nan, "x").error().code, ErrorCode::non_finite);
 }
 
 }  // namespace

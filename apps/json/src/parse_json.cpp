@@ -5,6 +5,7 @@
 #include <string>
 
 #include "swingspin/core/angles.hpp"
+#include "swingspin/core/isb.hpp"
 
 namespace swingspin::json {
 namespace {
@@ -113,6 +114,9 @@ Result<Rotation> rotation_from_json(const json& j, std::string_view where) {
   auto a = number_from_json(*angle, name(where, "angle_deg"));
   if (!a) {
     return a.error();
+  }
+  if (auto s = check_rotation_angle_deg(*a, name(where, "angle_deg"), kMaxAlgebraAngle_deg); !s) {
+    return s.error();
   }
   auto r = Rotation::from_axis_angle(*ax, deg_to_rad(*a));
   if (!r) {

@@ -230,19 +230,24 @@ double RigSession::time_s() const noexcept {
 void RigSession::run_ticks(std::size_t n) {
   std::size_t left = n;
   DigitalOutput* power = hw_.power.get();
+  const ControllerState at_start = controller_->state();
   loop_->run([&]() noexcept {
-    if (g_stop_requested.load(std::memory_order_relaxed)) {
+    const bool stop = g_stop_requested.load(std::memory_order_relaxed);
+    if (stop) {
       controller_->request_stop();
     }
     const TickReport r = controller_->tick();
+    const bool halted = r.state == ControllerState::stopped || r.state == ControllerState::fault;
     // Servo power off the moment the controller stops or faults (on again
     // only by recover()).
-    if (power != nullptr &&
-        (r.state == ControllerState::stopped || r.state == ControllerState::fault)) {
+    if (power != nullptr && halted) {
       power->set(false);
       power_cut_ = true;
     }
-    return --left > 0;
+    // A stop request, or a stop or fault that latched during these ticks,
+    // ends them after this one (a wait of an hour ends within a tick of
+    // Ctrl-C); the caller sees the controller's state.
+    return !stop && !(halted && r.state != at_start) && --left > 0;
   });
 }
 
@@ -438,6 +443,12 @@ bool RigSession::stop_requested() noexcept {
 }
 
 void RigSession::hold(double seconds) {
+  // NaN, negative and over-long holds are no holds beyond kMaxHold_s (the
+  // sequence parser refuses waits over an hour with their line).
+  if (!(seconds > 0.0)) {
+    return;
+  }
+  seconds = std::min(seconds, kMaxHold_s);
   const auto n = static_cast<std::size_t>(std::llround(seconds * options_.rate_hz));
   if (n > 0) {
     const auto w0 = std::chrono::steady_clock::now();

@@ -20,6 +20,8 @@ namespace {
 
 constexpr std::string_view kSpaces = " \t\r\v\f";
 constexpr double kMaxRelativeAngle_deg = 180.0;
+/// The longest `wait` a sequence may hold (the session holds no longer).
+constexpr double kMaxWait_s = 3600.0;
 
 // The keywords a line may start with, and what each takes (for messages).
 struct Keyword {
@@ -304,6 +306,11 @@ Status Parser::step(const std::vector<std::string_view>& words) {
       return t.error();
     }
     const double wait_s = (*t)[0];
+    if (wait_s > kMaxWait_s) {
+      return error(ErrorCode::out_of_range,
+                   "wait " + in_quotes(words[1]) + " is longer than the longest wait, " +
+                       format_number(kMaxWait_s) + " s (an hour): split the lesson instead");
+    }
     if (wait_s < 0.0) {
       return error(ErrorCode::out_of_range, "wait " + in_quotes(words[1]) +
                                                 " is negative: a wait is a time in seconds, 0 "
@@ -494,6 +501,9 @@ Result<Rotation> Parser::isb_target(const std::vector<std::string_view>& words) 
                  "elevation " + in_quotes(words[2]) +
                      " is outside 0..180 deg (0 = arm hanging, 180 = straight up); to move the "
                      "arm backwards use plane of elevation -90 with a positive elevation");
+  }
+  if (auto s = check_isb_deg(plane_deg, elevation_deg, axial_deg); !s) {
+    return error(s.error().code, s.error().message);
   }
   return rotation_from_isb(deg_to_rad(plane_deg), deg_to_rad(elevation_deg), deg_to_rad(axial_deg));
 }

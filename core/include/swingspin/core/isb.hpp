@@ -17,6 +17,9 @@
 // axial, and says so.
 #pragma once
 
+#include <string_view>
+
+#include "swingspin/core/result.hpp"
 #include "swingspin/core/rotation.hpp"
 
 namespace swingspin {
@@ -32,5 +35,28 @@ inline constexpr double kIsbSingularTolerance = 1e-6;
 
 Rotation rotation_from_isb(double plane_rad, double elevation_rad, double axial_rad) noexcept;
 IsbAngles isb_from_rotation(const Rotation& q_thorax_humerus) noexcept;
+
+/// The widest absolute angle a target may give, in degrees: a full turn
+/// either way (every pose has angles within -180..180; a full turn written
+/// out is accepted as written, anything beyond it is a typing error).
+inline constexpr double kMaxTargetAngle_deg = 360.0;
+
+/// The one check of a target given as ISB angles in degrees, wherever it
+/// enters (the command line, sequence files, JSON): each angle finite
+/// (non_finite), elevation within 0..180 and plane and axial within
+/// -360..360 (out_of_range). The message names the angle in ISB degrees.
+Status check_isb_deg(double plane_deg, double elevation_deg, double axial_deg);
+
+/// The widest angle the frames tool takes for a rotation about an axis,
+/// in degrees: beyond it a double no longer holds the angle's remainder of
+/// a turn to a millionth of a degree (the tool is for the algebra, where
+/// 540 deg is a fine input).
+inline constexpr double kMaxAlgebraAngle_deg = 1e9;
+
+/// The same for the angle of a rotation about an axis, in degrees, within
+/// -max_deg..max_deg (`what` names it in the message: "--axis-angle",
+/// "rotation.angle_deg").
+Status check_rotation_angle_deg(double angle_deg, std::string_view what,
+                                double max_deg = kMaxTargetAngle_deg);
 
 }  // namespace swingspin

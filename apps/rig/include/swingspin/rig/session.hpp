@@ -42,6 +42,9 @@ struct HardwareParts {
   std::string description;  ///< for the user: "Maestro on /dev/ttyACM0"
 };
 
+/// The longest hold() runs, in seconds (an hour: a sequence's longest wait).
+inline constexpr double kMaxHold_s = 3600.0;
+
 struct SessionOptions {
   double rate_hz = 100.0;  ///< loop rate (hobby servos: 100 Hz; up to 1000)
   bool realtime = false;   ///< pace the simulated rig to the wall clock
@@ -97,7 +100,9 @@ class RigSession {
   /// within the limits (for jogging one joint).
   Result<MoveResult> move_joints(const JointAngles& target_rad,
                                  const std::function<void(const MoveProgress&)>& progress = {});
-  /// Holds the pose for `seconds` of rig time.
+  /// Holds the pose for `seconds` of rig time (at most kMaxHold_s; none
+  /// for NaN or a negative time). Ends within a tick of a stop signal, or
+  /// of a stop or fault that latches meanwhile.
   void hold(double seconds);
 
   /// Plans a move from where the rig is commanded to `target` (checked
