@@ -15,6 +15,22 @@
 namespace swingspin {
 namespace {
 
+/// The frame axis whose image is least reversed (the largest cosine
+/// between an axis and its image; `first` when none beats -2): the axis a
+/// half-turn swing of another is derived through.
+FrameAxis least_reversed_axis(const Frame& from, const Frame& to, FrameAxis first) noexcept {
+  FrameAxis best = first;
+  double best_dot = -2.0;
+  for (const FrameAxis j : {FrameAxis::F1, FrameAxis::F2, FrameAxis::F3}) {
+    const double d = from.axis(j).normalized().dot(to.axis(j).normalized());
+    if (d > best_dot) {
+      best_dot = d;
+      best = j;
+    }
+  }
+  return best;
+}
+
 /// 1 + a.b below this (a swing within about 0.08 deg of a half-turn) takes
 /// the half-turn route.
 constexpr double kNearHalfTurnSwing = 1e-6;
@@ -180,15 +196,7 @@ Result<FrameSolution> solve_scaled(const Frame& from, const Frame& to,
     // A half-turn swing of Fk: its axis is not fixed by Fk alone, and near
     // it the swing's axis loses digits. Derive R through the axis that is
     // least reversed, then split it by decompose (and its half-turn rule).
-    FrameAxis best = k;
-    double best_dot = -2.0;
-    for (const FrameAxis j : {FrameAxis::F1, FrameAxis::F2, FrameAxis::F3}) {
-      const double d = from.axis(j).normalized().dot(to.axis(j).normalized());
-      if (d > best_dot) {
-        best_dot = d;
-        best = j;
-      }
-    }
+    const FrameAxis best = least_reversed_axis(from, to, k);
     const Rotation r = derive(from, to, best).rotation.canonical();
     auto split = decompose(r, a);
     if (!split) {
@@ -324,15 +332,7 @@ ValidatedSolution solve_validated_frames(const Frame& from, const Frame& to,
   if (a.dot(b) < -1.0 + kNearHalfTurnSwing) {
     // solve_frames' half-turn route: R through the least reversed axis,
     // split by decompose's rule (a valid axis: decompose cannot fail).
-    FrameAxis best = axis;
-    double best_dot = -2.0;
-    for (const FrameAxis j : {FrameAxis::F1, FrameAxis::F2, FrameAxis::F3}) {
-      const double d = from.axis(j).normalized().dot(to.axis(j).normalized());
-      if (d > best_dot) {
-        best_dot = d;
-        best = j;
-      }
-    }
+    const FrameAxis best = least_reversed_axis(from, to, axis);
     const Rotation r = derive(from, to, best).rotation.canonical();
     const auto split = decompose(r, a);
     if (!split) {
