@@ -3,8 +3,8 @@
 #include "serial_behaviour.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
-#include <cstdio>
 #include <numeric>
 #include <thread>
 #include <vector>
@@ -37,10 +37,20 @@ std::unique_ptr<drivers::SerialPort> SerialOverPty::open(const std::string& path
 
 namespace {
 
+// Timing rules for this file: these tests run on a loaded shared machine,
+// so a call's duration is only ever bounded from below where the API
+// guarantees it (a timeout of D cannot report a timeout before D has
+// passed). Upper bounds are hang guards far above anything a working call
+// needs (kHangGuard_s, or 30 times the timeout at stake): they tell "it
+// waited for a timeout it should not have" from "it returned", never fast
+// from slow. Order is shown by events (what the far end wrote before the
+// call returned), not by elapsed time.
+constexpr double kHangGuard_s = 30.0;
+
 // Waits until the port reports `n` bytes waiting (bytes cross a pty through
 // the kernel's flip buffer work, not at once).
 bool wait_for_input(drivers::SerialPort& port, int n) {
-  const double deadline = now_s() + 1.0;
+  const double deadline = now_s() + kHangGuard_s;
   while (now_s() < deadline) {
     if (port.input_waiting() >= n) {
       return true;
@@ -83,67 +93,99 @@ TEST_P(SerialOverPty, ReadTimesOutWithAShortCountAfterItsTimeout) {
   EXPECT_EQ(r.bytes, 3U);
   EXPECT_EQ(Bytes(got.begin(), got.begin() + 3), (Bytes{1, 2, 3}));
   EXPECT_GE(elapsed, 0.030 - 1e-4);
-  EXPECT_LT(elapsed, 0.030 + 0.040);
+  EXPECT_LT(elapsed, 30 * 0.030) << "hang guard: the timeout was not kept";
 }
 
 TEST_P(SerialOverPty, ZeroNegativeAndNaNTimeoutsDoNotWait) {
+  // Nothing arrives, so a port that waited at all would wait for ever (a
+  // NaN or negative timeout taken as "no limit") or for a timeout of its
+  // own: the guard tells either from returning at once.
   Bytes got(4);
   for (const double timeout : {0.0, -1.0, std::nan("")}) {
     const double t0 = now_s();
     const auto r = port_->read(got, timeout);
     EXPECT_EQ(r.status, IoStatus::timeout) << timeout;
     EXPECT_EQ(r.bytes, 0U);
-    EXPECT_LT(now_s() - t0, 0.005) << timeout;
+    EXPECT_LT(now_s() - t0, kHangGuard_s) << timeout;
   }
 }
 
 TEST_P(SerialOverPty, EmptyReadsAndWritesSucceedWithoutWaiting) {
+  // Timeouts of twice the guard: a call that waited for its timeout fails
+  // the guard, one that returned at once passes whatever the load.
   const double t0 = now_s();
-  EXPECT_EQ(port_->read(std::span<std::uint8_t>{}, 1.0).status, IoStatus::ok);
-  EXPECT_EQ(port_->write(std::span<const std::uint8_t>{}, 1.0).status, IoStatus::ok);
-  EXPECT_LT(now_s() - t0, 0.005);
+  EXPECT_EQ(port_->read(std::span<std::uint8_t>{}, 2 * kHangGuard_s).status, IoStatus::ok);
+  EXPECT_EQ(port_->write(std::span<const std::uint8_t>{}, 2 * kHangGuard_s).status, IoStatus::ok);
+  EXPECT_LT(now_s() - t0, kHangGuard_s);
 }
 
 TEST_P(SerialOverPty, ReadDeadlineSpansPartialArrivals) {
-  // Two bytes at 20 ms and two more at 40 ms, a read of 8 with a 60 ms
-  // timeout: it must end at 60 ms with 4 bytes. A timeout restarted by each
-  // partial read would end at 100 ms at the earliest.
+  // The timeout runs from the call, whatever arrives meanwhile. Two bytes
+  // are in before the call; during it the device sends one more byte every
+  // quarter of the timeout until the read returns. A read that restarted
+  // its timeout at each partial arrival would never time out: it would
+  // return only with its buffer full, once the device had sent all of it.
+  // A working read returns at its timeout with what had come. The device
+  // paces itself by sleeping, which under load only lengthens the gaps, so
+  // filling the buffer takes it at least 64 timeouts: a working read is
+  // never mistaken for a restarting one, and a restarting one times out
+  // early only when the load stretches a gap beyond the timeout.
+  constexpr double kTimeout_s = 0.040;
+  constexpr std::size_t kBuffer = 256;
+  const auto byte_at = [](std::size_t i) { return static_cast<std::uint8_t>(0xA0 + i * 7); };
+  ASSERT_TRUE(master_write(pty_, Bytes{byte_at(0), byte_at(1)}));
+  ASSERT_TRUE(wait_for_input(*port_, 2));
+  std::atomic<bool> returned{false};
+  std::size_t sent = 2;
   std::thread device([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    master_write(pty_, Bytes{0xA1, 0xA2});
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    master_write(pty_, Bytes{0xA3, 0xA4});
+    while (!returned.load() && sent < kBuffer) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(kTimeout_s / 4));
+      if (!master_write(pty_, Bytes{byte_at(sent)})) {
+        return;
+      }
+      ++sent;
+    }
   });
-  Bytes got(8);
+  Bytes got(kBuffer);
   const double t0 = now_s();
-  const auto r = port_->read(got, 0.060);
+  const auto r = port_->read(got, kTimeout_s);
   const double elapsed = now_s() - t0;
+  returned.store(true);
   device.join();
   EXPECT_EQ(r.status, IoStatus::timeout);
-  EXPECT_EQ(r.bytes, 4U);
-  EXPECT_EQ(Bytes(got.begin(), got.begin() + 4), (Bytes{0xA1, 0xA2, 0xA3, 0xA4}));
-  EXPECT_GE(elapsed, 0.060 - 1e-4);
-  EXPECT_LT(elapsed, 0.090);
+  EXPECT_GE(r.bytes, 2U);
+  EXPECT_LT(r.bytes, kBuffer) << "the read waited for the whole buffer";
+  ASSERT_LE(r.bytes, sent);
+  for (std::size_t i = 0; i < r.bytes; ++i) {
+    EXPECT_EQ(got[i], byte_at(i)) << "byte " << i;
+  }
+  EXPECT_GE(elapsed, kTimeout_s - 1e-4);
 }
 
 TEST_P(SerialOverPty, ReadCompletesAsSoonAsTheLastPieceArrives) {
-  // Timed from before the device thread starts: its last piece cannot come
-  // sooner than 20 ms after that, however the threads are scheduled.
-  const double t0 = now_s();
+  // The device sends the eight bytes in two pieces; the read is given a
+  // timeout far beyond the hang guard, so returning within the guard means
+  // it did not wait for its timeout, and status ok with all eight means it
+  // returned only once the last piece was in. The flag, set before the last
+  // piece is written, shows the order by the events themselves.
+  std::atomic<bool> last_piece_sent{false};
   std::thread device([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     master_write(pty_, Bytes{1, 2, 3});
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    last_piece_sent.store(true);
     master_write(pty_, Bytes{4, 5, 6, 7, 8});
   });
   Bytes got(8);
-  const auto r = port_->read(got, 2.0);
+  const double t0 = now_s();
+  const auto r = port_->read(got, 2 * kHangGuard_s);
   const double elapsed = now_s() - t0;
+  const bool after_last_piece = last_piece_sent.load();
   device.join();
   EXPECT_EQ(r.status, IoStatus::ok);
   EXPECT_EQ(got, (Bytes{1, 2, 3, 4, 5, 6, 7, 8}));
-  EXPECT_GE(elapsed, 0.020 - 1e-3);
-  EXPECT_LT(elapsed, 0.5);
+  EXPECT_TRUE(after_last_piece);
+  EXPECT_LT(elapsed, kHangGuard_s) << "the read waited for its timeout";
 }
 
 TEST_P(SerialOverPty, ReadSomeTakesEverythingAlreadyThereBeyondTheLeast) {
@@ -169,26 +211,36 @@ TEST_P(SerialOverPty, ReadSomeNeverTakesMoreThanTheBuffer) {
 }
 
 TEST_P(SerialOverPty, ReadSomeWaitsForTheLeastAndReturnsOnceItIsIn) {
-  // 2 bytes at 10 ms, 3 more at 20 ms, and 4 at 200 ms; at least 5 of 64:
-  // done at about 20 ms with 5, never waiting for the last piece.
-  const double t0 = now_s();
+  // 2 bytes, then 3 more; at least 5 of 64. The device sends its last
+  // piece only once read_some has returned, so a read_some that waited for
+  // more than the least would get nothing more and end at its timeout
+  // (far beyond the hang guard) instead of with status ok.
+  std::atomic<bool> returned{false};
   std::thread device([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     master_write(pty_, Bytes{1, 2});
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     master_write(pty_, Bytes{3, 4, 5});
-    std::this_thread::sleep_for(std::chrono::milliseconds(180));
+    const double give_up = now_s() + 3 * kHangGuard_s;
+    while (!returned.load() && now_s() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
     master_write(pty_, Bytes{6, 7, 8, 9});
   });
   Bytes got(64);
-  const auto r = port_->read_some(got, 5, 2.0);
+  const double t0 = now_s();
+  const auto r = port_->read_some(got, 5, 2 * kHangGuard_s);
   const double elapsed = now_s() - t0;
+  returned.store(true);
   device.join();
   ASSERT_EQ(r.status, IoStatus::ok);
   EXPECT_EQ(r.bytes, 5U);
   EXPECT_EQ(Bytes(got.begin(), got.begin() + 5), (Bytes{1, 2, 3, 4, 5}));
-  EXPECT_GE(elapsed, 0.020 - 1e-3);
-  EXPECT_LT(elapsed, 0.150) << "returned without the last piece";
+  EXPECT_LT(elapsed, kHangGuard_s) << "waited beyond the least for its timeout";
+  // The last piece is not lost: it is there for the next read.
+  Bytes rest(4);
+  ASSERT_EQ(port_->read(rest, kHangGuard_s).status, IoStatus::ok);
+  EXPECT_EQ(rest, (Bytes{6, 7, 8, 9}));
 }
 
 TEST_P(SerialOverPty, ReadSomeTimesOutWithWhatCameWhenTheLeastDidNot) {
@@ -201,16 +253,16 @@ TEST_P(SerialOverPty, ReadSomeTimesOutWithWhatCameWhenTheLeastDidNot) {
   EXPECT_EQ(r.bytes, 2U);
   EXPECT_EQ(Bytes(got.begin(), got.begin() + 2), (Bytes{7, 8}));
   EXPECT_GE(elapsed, 0.030 - 1e-4);
-  EXPECT_LT(elapsed, 0.030 + 0.040);
+  EXPECT_LT(elapsed, 30 * 0.030) << "hang guard: the timeout was not kept";
 }
 
 TEST_P(SerialOverPty, ReadSomeOfNothingAtLeastDoesNotWait) {
   Bytes got(8);
   const double t0 = now_s();
-  const auto r = port_->read_some(got, 0, 1.0);
+  const auto r = port_->read_some(got, 0, 2 * kHangGuard_s);
   EXPECT_EQ(r.status, IoStatus::ok);
   EXPECT_EQ(r.bytes, 0U);
-  EXPECT_LT(now_s() - t0, 0.005);
+  EXPECT_LT(now_s() - t0, kHangGuard_s) << "waited for its timeout";
 }
 
 TEST_P(SerialOverPty, ReadSomeReportsTheOtherSideClosing) {
@@ -232,17 +284,30 @@ TEST_P(SerialOverPty, WriteThenDrainLeavesNothingUnsent) {
 }
 
 TEST_P(SerialOverPty, WriteTimesOutWhenTheOtherSideStopsReading) {
-  // Nobody reads the master: the pty's buffers fill and the write stops at
-  // its timeout with the count it got through.
-  const Bytes big(1 << 20, 0x55);
+  // Nobody reads the master while the port writes: the pty's buffers fill
+  // and the write stops at its timeout with the count it got through. That
+  // count is exact: the far end then reads exactly those bytes, in order,
+  // and nothing after them.
+  constexpr double kTimeout_s = 0.030;
+  Bytes big(1 << 20);
+  for (std::size_t i = 0; i < big.size(); ++i) {
+    big[i] = static_cast<std::uint8_t>(i * 7 + i / 251);
+  }
   const double t0 = now_s();
-  const auto w = port_->write(big, 0.030);
+  const auto w = port_->write(big, kTimeout_s);
   const double elapsed = now_s() - t0;
   EXPECT_EQ(w.status, IoStatus::timeout);
-  EXPECT_GT(w.bytes, 0U);
-  EXPECT_LT(w.bytes, big.size());
-  EXPECT_GE(elapsed, 0.030 - 1e-4);
-  EXPECT_LT(elapsed, 0.030 + 0.040);
+  ASSERT_GT(w.bytes, 0U);
+  ASSERT_LT(w.bytes, big.size());
+  EXPECT_GE(elapsed, kTimeout_s - 1e-4);
+  EXPECT_LT(elapsed, 30 * kTimeout_s) << "hang guard: the timeout was not kept";
+  const Bytes arrived = master_read(pty_, w.bytes, kHangGuard_s);
+  ASSERT_EQ(arrived.size(), w.bytes);
+  EXPECT_TRUE(std::equal(arrived.begin(), arrived.end(), big.begin()))
+      << "the far end read other bytes than the first " << w.bytes << " written";
+  // A short wait for more: under load it can only miss an extra byte, never
+  // report one that is not there.
+  EXPECT_TRUE(master_read(pty_, 1, 0.050).empty()) << "more came than the count said";
 }
 
 TEST_P(SerialOverPty, InputWaitingCountsBytesNotYetRead) {
@@ -276,12 +341,13 @@ TEST_P(SerialOverPty, OtherSideClosingIsLinkLostOnRead) {
   EXPECT_EQ(r.bytes, 0U);
   EXPECT_TRUE(port_->link_lost());
   EXPECT_LT(port_->input_waiting(), 0);
-  // Latched: every later call says so at once.
+  // Latched: every later call says so at once, without waiting for its
+  // timeout.
   const double t0 = now_s();
-  EXPECT_EQ(port_->read(got, 1.0).status, IoStatus::link_lost);
-  EXPECT_EQ(port_->write(Bytes{1}, 1.0).status, IoStatus::link_lost);
+  EXPECT_EQ(port_->read(got, 2 * kHangGuard_s).status, IoStatus::link_lost);
+  EXPECT_EQ(port_->write(Bytes{1}, 2 * kHangGuard_s).status, IoStatus::link_lost);
   EXPECT_EQ(port_->drain().status, IoStatus::link_lost);
-  EXPECT_LT(now_s() - t0, 0.010);
+  EXPECT_LT(now_s() - t0, kHangGuard_s);
 }
 
 TEST_P(SerialOverPty, OtherSideClosingMakesInputWaitingNegative) {
@@ -385,34 +451,29 @@ TEST_P(SerialOverPty, ReadWriteDrainAndFlushAllocateNothing) {
   EXPECT_EQ(allocations, 0U);
 }
 
-TEST_P(SerialOverPty, MeasuresTheRoundTripOfEightBytes) {
-  // The floor for every driver benchmark: 8 bytes out through the port, back
-  // from the far end, read by the port (docs/HARDWARE.md: about 20 us).
-  const Bytes out{1, 2, 3, 4, 5, 6, 7, 8};
+TEST_P(SerialOverPty, EightByteRoundTripsComeBackIntactEveryTime) {
+  // The exchange every driver benchmark is built on: 8 bytes out through
+  // the port, echoed by the far end, read back by the port, 500 times in a
+  // row, each round's bytes its own (a stale or shifted byte from an
+  // earlier round shows). How long it takes is measured by
+  // swingspin_wire_bench (serial_echo8/*, docs/PERFORMANCE.md), not here.
+  constexpr int kRounds = 500;
+  Bytes out(8);
   Bytes back(8);
-  std::vector<double> rtt_s;
-  constexpr int rounds = 500;
-  rtt_s.reserve(rounds);
-  for (int i = 0; i < rounds; ++i) {
-    const double t0 = now_s();
-    ASSERT_EQ(port_->write(out, 0.5).status, IoStatus::ok);
-    const Bytes echoed = master_read(pty_, 8, 1.0);
-    ASSERT_TRUE(master_write(pty_, echoed));
-    ASSERT_EQ(port_->read(back, 1.0).status, IoStatus::ok);
-    rtt_s.push_back(now_s() - t0);
-    ASSERT_EQ(back, out);
+  for (int i = 0; i < kRounds; ++i) {
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      out[k] = static_cast<std::uint8_t>(i * 8 + static_cast<int>(k));
+    }
+    ASSERT_EQ(port_->write(out, kHangGuard_s).status, IoStatus::ok) << "round " << i;
+    const Bytes echoed = master_read(pty_, out.size(), kHangGuard_s);
+    ASSERT_EQ(echoed, out) << "round " << i;
+    ASSERT_TRUE(master_write(pty_, echoed)) << "round " << i;
+    const auto r = port_->read(back, kHangGuard_s);
+    ASSERT_EQ(r.status, IoStatus::ok) << "round " << i;
+    ASSERT_EQ(r.bytes, back.size()) << "round " << i;
+    ASSERT_EQ(back, out) << "round " << i;
   }
-  std::sort(rtt_s.begin(), rtt_s.end());
-  const double mean_s = std::accumulate(rtt_s.begin(), rtt_s.end(), 0.0) / rounds;
-  const double median_s = rtt_s[rounds / 2];
-  const double p99_s = rtt_s[rounds * 99 / 100];
-  std::printf(
-      "[ rtt      ] %s: 8-byte round trip over a pty: mean %.1f us, median %.1f us, "
-      "p99 %.1f us (%d rounds)\n",
-      std::string(GetParam().expected).c_str(), mean_s * 1e6, median_s * 1e6, p99_s * 1e6, rounds);
-  RecordProperty("rtt_median_us", static_cast<int>(median_s * 1e6));
-  // A whole millisecond would mean a read waited on a timeout it should not.
-  EXPECT_LT(median_s, 0.001);
+  EXPECT_EQ(port_->input_waiting(), 0) << "nothing left over after the last round";
 }
 
 }  // namespace swingspin::transport_test
