@@ -670,6 +670,81 @@ void bm_floor(benchmark::State& state) {
   set_counters(state, c.script);
 }
 
+// The transport alone: serial_echo8 -------------------------------------------
+// Eight bytes written through a SerialPort and the same eight read back from
+// a Responder replaying an echo, beside the same exchange with plain POSIX
+// calls (the floor): what the transport adds before any driver code, the
+// round trip every driver case above is built on. (The transport unit tests
+// check that these round trips come back intact; their speed is measured
+// here.)
+
+const std::vector<Exchange>& echo8_script() {
+  static const std::vector<Exchange> script{
+      Exchange{Bytes{0x84, 0x02, 0x70, 0x2E, 0x0D, 0x0A, 0x00, 0xFF},
+               Bytes{0x84, 0x02, 0x70, 0x2E, 0x0D, 0x0A, 0x00, 0xFF}}};
+  return script;
+}
+
+template <drivers::SerialBackend B>
+void bm_serial_echo8(benchmark::State& state) {
+  auto responder = Responder::create();
+  if (!responder) {
+    state.SkipWithError(responder.error().message.c_str());
+    return;
+  }
+  (*responder)->replay(echo8_script());
+  auto port = open_port((*responder)->path(), B, 115200);
+  if (!port) {
+    state.SkipWithError(port.error().message.c_str());
+    return;
+  }
+  if (B == drivers::SerialBackend::libserialport && test::pty_interposer_emulated_calls() == 0) {
+    state.SkipWithError("libserialport opened a pty without the interposer: it is not linked in");
+    return;
+  }
+  const Exchange& e = echo8_script().front();
+  Bytes in(e.reply.size());
+  for ([[maybe_unused]] auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const drivers::IoResult w = (*port)->write(e.request, 1.0);
+    const drivers::IoResult r = (*port)->read(in, 1.0);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!w.ok() || !r.ok() || in != e.reply) {
+      state.SkipWithError((*responder)->mismatches() > 0 ? "the echo saw other bytes than sent"
+                                                         : "the round trip failed");
+      break;
+    }
+    state.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
+  }
+  set_counters(state, echo8_script());
+}
+
+void bm_serial_echo8_floor(benchmark::State& state) {
+  auto responder = Responder::create();
+  if (!responder) {
+    state.SkipWithError(responder.error().message.c_str());
+    return;
+  }
+  (*responder)->replay(echo8_script());
+  const RawPort port((*responder)->path());
+  if (!port.is_open()) {
+    state.SkipWithError("cannot open the floor's pty");
+    return;
+  }
+  Bytes in(bytes_of(echo8_script()));
+  for ([[maybe_unused]] auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool ok = port.run(echo8_script(), in);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!ok) {
+      state.SkipWithError("the bare round trip failed");
+      break;
+    }
+    state.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
+  }
+  set_counters(state, echo8_script());
+}
+
 constexpr auto kPosix = drivers::SerialBackend::posix_tty;
 constexpr auto kSp = drivers::SerialBackend::libserialport;
 
@@ -684,6 +759,13 @@ void register_op() {
 }
 
 [[maybe_unused]] const bool registered = [] {
+  benchmark::RegisterBenchmark("serial_echo8/pty_floor", bm_serial_echo8_floor)->UseManualTime();
+  benchmark::RegisterBenchmark("serial_echo8/serial_port_posix_tty",
+                               bm_serial_echo8<drivers::SerialBackend::posix_tty>)
+      ->UseManualTime();
+  benchmark::RegisterBenchmark("serial_echo8/serial_port_libserialport",
+                               bm_serial_echo8<drivers::SerialBackend::libserialport>)
+      ->UseManualTime();
   register_op<Op::maestro_command>();
   register_op<Op::maestro_positions>();
   register_op<Op::dynamixel_command>();
