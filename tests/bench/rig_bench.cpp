@@ -794,6 +794,66 @@ BENCHMARK(bm_plan<PlanMode::joint, random_plans<PlanMode::joint>>)
     ->Apply(apply_bench_options_cycle<kPlanCases>);
 
 // ---------------------------------------------------------------------------
+// 7b. Two searches at the edge of the limits, which the kinematics unit
+//     tests check for what they find (no time budget there): nearest_
+//     reachable just outside the plane-of-elevation limit with the arm
+//     almost straight up (found on the limit, under 0.01 deg away), and
+//     plan_motion refusing a direct path that leaves the limits near the
+//     hanging arm. No alternative computes the same answer; they are timed
+//     against milliseconds, the order a caller at setup can afford. Each
+//     checks its result first and is skipped with an error otherwise.
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+void bm_nearest_just_outside_overhead(benchmark::State& state) {
+  const RigDescription& rig = *gimbal_rig();
+  const Rotation target =
+      to_rotation(fk_reference(rig, {-61.0 * kDegToRad, -179.9 * kDegToRad, -5.0 * kDegToRad}));
+  const JointAngles seed{40.0 * kDegToRad, -90.0 * kDegToRad, 20.0 * kDegToRad};
+  const NearestReachable first = nearest_reachable(rig, target, seed);
+  bool in_limits = true;
+  for (std::size_t i = 0; i < 3; ++i) {
+    in_limits = in_limits && first.angles_rad[i] >= rig.joints[i].min_rad &&
+                first.angles_rad[i] <= rig.joints[i].max_rad;
+  }
+  if (!in_limits || !(first.distance_rad <= 0.01 * kDegToRad)) {
+    state.SkipWithError("nearest_reachable did not find the limit pose under 0.01 deg away");
+    return;
+  }
+  for ([[maybe_unused]] auto _ : state) {
+    auto near = counted([&] { return nearest_reachable(rig, target, seed); });
+    benchmark::DoNotOptimize(near);
+  }
+  state.counters["distance_deg"] = first.distance_rad / kDegToRad;
+}
+
+void bm_plan_refusal_near_hanging_arm(benchmark::State& state) {
+  const RigDescription& rig = *gimbal_rig();
+  const JointAngles start{89.3 * kDegToRad, -137.4 * kDegToRad, 1.5 * kDegToRad};
+  const Rotation target =
+      to_rotation(fk_reference(rig, {23.9 * kDegToRad, 0.38 * kDegToRad, -91.6 * kDegToRad}));
+  const PlanOptions options = plan_options(PlanMode::direct, kPlanPeriodS);
+  const auto first = plan_motion(rig, start, target, options);
+  if (first || first.error().message.find("leaves the rig's limits") == std::string::npos) {
+    state.SkipWithError("plan_motion did not refuse the path for leaving the limits");
+    return;
+  }
+  for ([[maybe_unused]] auto _ : state) {
+    auto plan = counted([&] { return plan_motion(rig, start, target, options); });
+    benchmark::DoNotOptimize(plan);
+  }
+}
+
+BENCHMARK(bm_nearest_just_outside_overhead)
+    ->Name("nearest_reachable/just_outside_overhead")
+    ->Unit(benchmark::kMicrosecond)
+    ->Apply(apply_bench_options_cycle<1>);
+BENCHMARK(bm_plan_refusal_near_hanging_arm)
+    ->Name("plan_refusal/direct_near_hanging_arm")
+    ->Unit(benchmark::kMicrosecond)
+    ->Apply(apply_bench_options_cycle<1>);
+
+// ---------------------------------------------------------------------------
 // 8. The simulated rig running sequences/codman.seq: per move plan_motion
 //    and the ticks of the plan, then ticks until the servos settle (at most
 //    1 s); per wait, its ticks. Each tick is SimRig::advance by one period

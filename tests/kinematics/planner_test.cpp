@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <limits>
 #include <optional>
 #include <string>
@@ -598,29 +597,22 @@ TEST(PlanMotion, RefusesAPathThatLeavesTheLimitsAsOutOfRange) {
       << "got " << to_string(plan.error().code) << ": " << plan.error().message;
 }
 
-TEST(PlanMotion, RefusingAPathThatLeavesTheLimitsNearTheHangingArmIsPrompt) {
+TEST(PlanMotion, RefusesAPathThatLeavesTheLimitsNearTheHangingArm) {
   // The slerp passes the hanging arm where plane and axial would have to
-  // swing round beyond their limits. Deciding that is a matter of
-  // milliseconds of CPU; the budget is generous, ten times so under the
-  // sanitizers.
-#if defined(__SANITIZE_ADDRESS__)
-  constexpr double kBudget_s = 1.0;
-#else
-  constexpr double kBudget_s = 0.1;
-#endif
+  // swing round beyond their limits. The refusal must name where, and the
+  // reference path must bear it out. (How long deciding takes is measured
+  // by swingspin_bench, plan_refusal/direct_near_hanging_arm, not here.)
   const RigDescription rig = test::gimbal_rig();
   const JointAngles start{deg(89.3), deg(-137.4), deg(1.5)};
   const Rotation target = test::orientation_of(rig, {deg(23.9), deg(0.38), deg(-91.6)});
   PlanOptions options;
   options.mode = PlanMode::direct;
-  const std::clock_t t0 = std::clock();
   auto plan = plan_motion(rig, start, target, options);
-  const double elapsed_s = static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC;
   ASSERT_FALSE(plan.has_value());
+  EXPECT_EQ(plan.error().code, ErrorCode::out_of_range)
+      << "got " << to_string(plan.error().code) << ": " << plan.error().message;
   EXPECT_TRUE(refusal_confirmed(rig, ReferencePath(fk(rig, start), target), plan.error().message))
       << plan.error().message;
-  EXPECT_LE(elapsed_s, kBudget_s) << "planning took " << elapsed_s
-                                  << " s of CPU to refuse: " << plan.error().message;
 }
 
 TEST(PlanMotion, RefusesNonFiniteCurrentAngles) {

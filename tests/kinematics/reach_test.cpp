@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <limits>
 #include <optional>
 #include <string>
@@ -358,24 +357,19 @@ TEST(NearestReachable, IsNoWorseThanAGridSearchOverTheJointBox) {
   }
 }
 
-TEST(NearestReachable, IsPromptJustOutsideTheLimitsNearTheOverheadPose) {
+TEST(NearestReachable, FindsTheLimitJustOutsideItNearTheOverheadPose) {
   // Plane of elevation 1 deg below its -60 limit with the arm almost
-  // straight up: the nearest pose is on the limit, 0.0017 deg away. A
-  // search over three angles needs milliseconds of CPU; the budget is
-  // generous, ten times so under the sanitizers.
-#if defined(__SANITIZE_ADDRESS__)
-  constexpr double kBudget_s = 0.5;
-#else
-  constexpr double kBudget_s = 0.05;
-#endif
+  // straight up: the nearest pose is on the limit, 0.0017 deg away, and no
+  // point of a 5 deg grid of the joint box is nearer. (How long the search
+  // takes is measured by swingspin_bench, nearest_reachable/
+  // just_outside_overhead, not here.)
   const RigDescription rig = test::gimbal_rig();
+  const JointAngles seed{deg(40.0), deg(-90.0), deg(20.0)};
   const Rotation target = test::orientation_of(rig, {deg(-61.0), deg(-179.9), deg(-5.0)});
-  const std::clock_t t0 = std::clock();
-  const NearestReachable near = nearest_reachable(rig, target, {deg(40.0), deg(-90.0), deg(20.0)});
-  const double elapsed_s = static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC;
+  const NearestReachable near = nearest_reachable(rig, target, seed);
   EXPECT_TRUE(test::in_limits(rig, near.angles_rad));
   EXPECT_LE(near.distance_rad, deg(0.01));
-  EXPECT_LE(elapsed_s, kBudget_s) << "nearest_reachable took " << elapsed_s << " s of CPU";
+  expect_nearest_no_worse_than_grid(rig, target, seed, "plane -61, elevation -179.9");
 }
 
 }  // namespace
