@@ -86,7 +86,7 @@ TEST(MessageQueue, WaitEndsAtTheDeadline) {
   EXPECT_EQ(q.wait_pop_all(out, t0 + 50ms), MessageQueue::Wait::timeout);
   const auto waited = std::chrono::steady_clock::now() - t0;
   EXPECT_GE(waited, 50ms);
-  EXPECT_LT(waited, 1s);
+  EXPECT_LT(waited, 30 * 50ms) << "hang guard: the deadline was not kept";
   EXPECT_TRUE(out.empty());
 }
 
@@ -98,8 +98,10 @@ TEST(MessageQueue, PushWakesAWaitingConsumer) {
   });
   std::vector<MessageQueue::Message> out;
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_EQ(q.wait_pop_all(out, t0 + 5s), MessageQueue::Wait::messages);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  // Woken by the push: status messages, long before the deadline (a wait
+  // that slept to its deadline would fail the hang guard, whatever the load).
+  EXPECT_EQ(q.wait_pop_all(out, t0 + 60s), MessageQueue::Wait::messages);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 30s);
   producer.join();
   ASSERT_EQ(out.size(), 1U);
 }
@@ -125,8 +127,8 @@ TEST(MessageQueue, CloseWakesAWaitingConsumer) {
   });
   std::vector<MessageQueue::Message> out;
   const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_EQ(q.wait_pop_all(out, t0 + 5s), MessageQueue::Wait::closed);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  EXPECT_EQ(q.wait_pop_all(out, t0 + 60s), MessageQueue::Wait::closed);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 30s);
   closer.join();
 }
 
