@@ -87,7 +87,7 @@ class LibSerialPort final : public SerialPort {
     const double deadline_s = t > 0.0 ? serial_detail::monotonic_now_s() + t : 0.0;
     // What is already there, without select(2): a reply that has arrived
     // costs one read(2).
-    const sp_return first = sp_nonblocking_read(port_, buf.data(), buf.size());
+    const int first = sp_nonblocking_read(port_, buf.data(), buf.size());
     if (first < 0) {
       return failure(0, sp_last_error_code());
     }
@@ -99,7 +99,7 @@ class LibSerialPort final : public SerialPort {
     if (ms == 0) {
       return finish(got, buf.size());
     }
-    const sp_return rest = sp_blocking_read(port_, buf.data() + got, buf.size() - got, ms);
+    const int rest = sp_blocking_read(port_, buf.data() + got, buf.size() - got, ms);
     if (rest < 0) {
       return failure(got, sp_last_error_code());
     }
@@ -117,7 +117,7 @@ class LibSerialPort final : public SerialPort {
     }
     const double t = clamp_timeout(timeout_s);
     const double deadline_s = t > 0.0 ? serial_detail::monotonic_now_s() + t : 0.0;
-    const sp_return first = sp_nonblocking_read(port_, buf.data(), buf.size());
+    const int first = sp_nonblocking_read(port_, buf.data(), buf.size());
     if (first < 0) {
       return failure(0, sp_last_error_code());
     }
@@ -134,7 +134,7 @@ class LibSerialPort final : public SerialPort {
         return finish(got, need);
       }
       // Returns once anything has come, with all that has (up to the end).
-      const sp_return more = sp_blocking_read_next(port_, buf.data() + got, buf.size() - got, ms);
+      const int more = sp_blocking_read_next(port_, buf.data() + got, buf.size() - got, ms);
       if (more < 0) {
         return failure(got, sp_last_error_code());
       }
@@ -155,7 +155,7 @@ class LibSerialPort final : public SerialPort {
     }
     const double t = clamp_timeout(timeout_s);
     const double deadline_s = t > 0.0 ? serial_detail::monotonic_now_s() + t : 0.0;
-    const sp_return first = sp_nonblocking_write(port_, bytes.data(), bytes.size());
+    const int first = sp_nonblocking_write(port_, bytes.data(), bytes.size());
     if (first < 0) {
       return failure(0, sp_last_error_code());
     }
@@ -167,7 +167,7 @@ class LibSerialPort final : public SerialPort {
     if (ms == 0) {
       return finish(done, bytes.size());
     }
-    const sp_return rest = sp_blocking_write(port_, bytes.data() + done, bytes.size() - done, ms);
+    const int rest = sp_blocking_write(port_, bytes.data() + done, bytes.size() - done, ms);
     if (rest < 0) {
       return failure(done, sp_last_error_code());
     }
