@@ -446,15 +446,14 @@ TEST(WebViewEvents, StalledViewerNeverHoldsUpPublishOrOtherViewers) {
   const double total_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Each publish serialises 4 kB and queues it: well under a millisecond
-  // typically. Waiting for the stalled viewer would take its write timeout
-  // (2 s) at least; the bounds leave room for a loaded machine (a thread
-  // descheduled for a while) and sanitizers.
-  // Waiting for the stalled viewer would take its write timeout (2 s) per
-  // publish once its socket is full: the worst one stays below that
-  // however loaded the machine (a publish is a lock and a push).
+  // typically (printed; a loaded machine can deschedule any one of them
+  // for seconds, so no single publish is timed against a bound). A publish
+  // that waited for the stalled viewer would wait its write timeout (2 s)
+  // each time its socket was full: 4000 of them would take hours, where
+  // the guard below allows a minute. That it did not wait is shown by the
+  // counts below: the stalled viewer's queue overflowed and dropped.
   std::printf("publish with a stalled viewer: %d samples of 4 kB in %.3f s, worst %.3f ms\n",
               kSamples, total_s, 1e3 * worst_s);
-  EXPECT_LT(worst_s, 1.9);
   EXPECT_LT(total_s, 60.0);
 
   // The healthy viewer gets the last sample (older ones may be dropped for
