@@ -58,14 +58,13 @@ pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 pkg_check_modules(LIBGPIODCXX REQUIRED IMPORTED_TARGET libgpiodcxx)
 
 add_subdirectory(core)
+# The AVR firmware of the microcontroller bridge (built with avr-gcc when
+# present) and the wire protocol it shares with the host (the drivers and
+# the simulator link it).
+add_subdirectory(firmware_bridge)
 add_subdirectory(drivers)
 add_subdirectory(sim)
 add_subdirectory(apps)
-# The AVR firmware of the microcontroller bridge (built with avr-gcc when
-# present) and the wire protocol it shares with the host.
-if(EXISTS ${PROJECT_SOURCE_DIR}/firmware_bridge/CMakeLists.txt)
-  add_subdirectory(firmware_bridge)
-endif()
 # `swingspin sim --firmware` runs the images: build them with the binary.
 if(TARGET swingspin_firmware AND TARGET swingspin::firmware_sim)
   add_dependencies(swingspin swingspin_firmware)

@@ -38,13 +38,16 @@ add_subdirectory(sim)
 add_subdirectory(json)        # the JSON encoder of the core's types
 add_subdirectory(rig)         # the rig layer: sessions, sources, the loop, calibration
 add_subdirectory(apps)        # the command line in process, and the binary end to end
-# Areas of the drivers issue and later, each in its own folder.
-foreach(area transport servo_drivers sensor_drivers sim_wire firmware readout web integration
-    file_formats fuzz)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
-    add_subdirectory(${area})
-  endif()
-endforeach()
+add_subdirectory(transport)       # serial transport, GPIO
+add_subdirectory(servo_drivers)   # Maestro, Dynamixel
+add_subdirectory(sensor_drivers)  # BNO055, HID
+add_subdirectory(sim_wire)        # the simulated devices on pseudo-terminals
+add_subdirectory(firmware)        # the firmware bridge in the loop (simavr)
+add_subdirectory(readout)
+add_subdirectory(web)
+add_subdirectory(integration)
+add_subdirectory(file_formats)
+add_subdirectory(fuzz)
 
 if(SWINGSPIN_BUILD_BENCHMARKS)
   add_subdirectory(bench)
