@@ -44,6 +44,11 @@ if(SWINGSPIN_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+# Where an installed program finds its data (share/swingspin: rig files,
+# sequences, firmware images), relative to its own folder (bin).
+file(RELATIVE_PATH SWINGSPIN_DATA_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/swingspin)
 include(SwingspinTargets)
 
 # Dependencies (Debian 12 packages; tools/setup installs them) --------------
@@ -69,6 +74,10 @@ add_subdirectory(apps)
 if(TARGET swingspin_firmware AND TARGET swingspin::firmware_sim)
   add_dependencies(swingspin swingspin_firmware)
 endif()
+
+# cmake --install: libraries, headers, the program and its data, the
+# package files (find_package(swingspin), swingspin.pc).
+include(SwingspinInstall)
 
 if(SWINGSPIN_BUILD_TESTS)
   enable_testing()

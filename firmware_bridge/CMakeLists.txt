@@ -2,7 +2,7 @@
 # wire protocol it shares with the host.
 #
 #  - swingspin::bridge_protocol: the protocol (protocol/*.h, *.cpp) built for
-#    the host; the driver (drivers/bridge.cmake) and the simavr harness
+#    the host; the driver (drivers/) and the simavr harness
 #    (sim/firmware) link it.
 #  - swingspin_firmware (in ALL): bridge_328p.{elf,hex} and
 #    bridge_2560.{elf,hex} built with avr-gcc when it is installed (tools/setup
@@ -16,7 +16,8 @@
 add_library(swingspin_bridge_protocol STATIC protocol/bridge_protocol.cpp)
 add_library(swingspin::bridge_protocol ALIAS swingspin_bridge_protocol)
 target_include_directories(swingspin_bridge_protocol PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/protocol>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/protocol>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/swingspin/bridge_protocol>)
 target_compile_features(swingspin_bridge_protocol PUBLIC cxx_std_20)
 swingspin_target_defaults(swingspin_bridge_protocol)
 

@@ -10,7 +10,9 @@ add_library(swingspin_json STATIC
   src/report_json.cpp
   src/sample_json.cpp)
 add_library(swingspin::json ALIAS swingspin_json)
-target_include_directories(swingspin_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(swingspin_json PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(swingspin_json
   PUBLIC swingspin::core swingspin::readout_io nlohmann_json::nlohmann_json)
 swingspin_target_defaults(swingspin_json)

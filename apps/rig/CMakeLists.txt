@@ -25,20 +25,23 @@ add_library(swingspin_rig STATIC
   src/source_options.cpp
   src/text.cpp)
 add_library(swingspin::rig ALIAS swingspin_rig)
-target_include_directories(swingspin_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(swingspin_rig PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(swingspin_rig PUBLIC
   swingspin::core swingspin::sim swingspin::drivers swingspin::rigfile swingspin::sequence
   swingspin::readout_io swingspin::json)
-# The shipped sequences (data.hpp) when the program is not installed.
-target_compile_definitions(swingspin_rig PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The shipped data (data.hpp): installed beside the program, else the
+# source tree's folders and the build tree's firmware images.
+target_compile_definitions(swingspin_rig PRIVATE
+  SWINGSPIN_DATA_FROM_BIN="${SWINGSPIN_DATA_FROM_BIN}"
+  SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SWINGSPIN_FIRMWARE_BUILD_DIR="${PROJECT_BINARY_DIR}/firmware_bridge")
 # `swingspin sim --firmware`: the firmware bridge on simavr, when built
 # (sim/firmware: libsimavr). The images are firmware_bridge's outputs.
 if(TARGET swingspin::firmware_sim)
   target_link_libraries(swingspin_rig PRIVATE swingspin::firmware_sim)
-  target_compile_definitions(swingspin_rig PRIVATE
-    SWINGSPIN_HAVE_FIRMWARE_SIM=1
-    SWINGSPIN_FIRMWARE_ELF_328P="${PROJECT_BINARY_DIR}/firmware_bridge/bridge_328p.elf"
-    SWINGSPIN_FIRMWARE_ELF_2560="${PROJECT_BINARY_DIR}/firmware_bridge/bridge_2560.elf")
+  target_compile_definitions(swingspin_rig PRIVATE SWINGSPIN_HAVE_FIRMWARE_SIM=1)
 else()
   target_compile_definitions(swingspin_rig PRIVATE SWINGSPIN_HAVE_FIRMWARE_SIM=0)
 endif()

@@ -89,7 +89,9 @@ add_library(swingspin_web STATIC
   src/web_view.cpp
   ${generated_assets})
 add_library(swingspin::web ALIAS swingspin_web)
-target_include_directories(swingspin_web PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(swingspin_web PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(swingspin_web
   PUBLIC swingspin::core swingspin::json nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::CPP_HTTPLIB Threads::Threads)

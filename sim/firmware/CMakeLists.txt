@@ -20,11 +20,9 @@ else()
                     "the firmware-in-the-loop harness is not built")
     return()
   endif()
-  add_library(swingspin_simavr INTERFACE IMPORTED)
-  set_target_properties(swingspin_simavr PROPERTIES
-    INTERFACE_INCLUDE_DIRECTORIES ${SWINGSPIN_SIMAVR_INCLUDE_DIR}
-    INTERFACE_LINK_LIBRARIES ${SWINGSPIN_SIMAVR_LIBRARY})
-  set(_simavr_target swingspin_simavr)
+  # The library by its path: the installed package's export names the
+  # same file (a target here would have to be defined again there).
+  set(_simavr_target ${SWINGSPIN_SIMAVR_LIBRARY})
 endif()
 
 add_library(swingspin_firmware_sim STATIC
@@ -38,9 +36,13 @@ add_library(swingspin::firmware_sim ALIAS swingspin_firmware_sim)
 # harness does not need the drivers library itself).
 target_include_directories(swingspin_firmware_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/drivers/include>)
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/drivers/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(swingspin_firmware_sim
   PUBLIC swingspin::sim swingspin::bridge_protocol
   PRIVATE ${_simavr_target})
 target_compile_features(swingspin_firmware_sim PUBLIC cxx_std_20)
+if(NOT SWINGSPIN_SIMAVR_FOUND)
+  target_include_directories(swingspin_firmware_sim SYSTEM PRIVATE ${SWINGSPIN_SIMAVR_INCLUDE_DIR})
+endif()
 swingspin_target_defaults(swingspin_firmware_sim)

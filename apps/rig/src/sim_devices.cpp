@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "swingspin/drivers/rt_loop.hpp"
+#include "swingspin/rig/data.hpp"
 #include "swingspin/rigfile/devices.hpp"
 #include "swingspin/sim/sim_rig.hpp"
 #include "swingspin/sim/wire/bno055_device.hpp"
@@ -305,8 +306,8 @@ int serve_firmware(const RigDescription& rig, const FirmwareBoardOptions& option
   config.mcu = options.mcu == "atmega2560" ? sim::AvrMcu::atmega2560 : sim::AvrMcu::atmega328p;
   config.elf_path = !options.elf_path.empty() ? options.elf_path
                     : config.mcu == sim::AvrMcu::atmega2560
-                        ? std::string(SWINGSPIN_FIRMWARE_ELF_2560)
-                        : std::string(SWINGSPIN_FIRMWARE_ELF_328P);
+                        ? firmware_image_path("bridge_2560.elf")
+                        : firmware_image_path("bridge_328p.elf");
   std::error_code ec;
   if (!std::filesystem::is_regular_file(config.elf_path, ec)) {
     err << "swingspin sim: no firmware image " << config.elf_path

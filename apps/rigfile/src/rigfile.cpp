@@ -624,8 +624,7 @@ std::string default_rig_path() {
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     const std::filesystem::path installed =
-        (exe.parent_path() / ".." / "share" / "swingspin" / "rigs" / kDefaultRigFile)
-            .lexically_normal();
+        (exe.parent_path() / SWINGSPIN_DATA_FROM_BIN / "rigs" / kDefaultRigFile).lexically_normal();
     if (std::filesystem::is_regular_file(installed, ec)) {
       return installed.string();
     }
