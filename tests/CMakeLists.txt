@@ -49,6 +49,22 @@ add_subdirectory(integration)
 add_subdirectory(file_formats)
 add_subdirectory(fuzz)
 
+# The installed package used by a program outside the build (tests/consumer):
+# cmake --install into a staging prefix, a consumer project built against it
+# with find_package(swingspin) and with pkg-config, run to an ISB target.
+set(_consumer_flags "")
+if(SWINGSPIN_SANITIZE)
+  # The installed libraries are instrumented: the consumer links the runtime.
+  set(_consumer_flags "-fsanitize=address,undefined")
+endif()
+add_test(NAME install_consumer
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/install_consumer_test.sh
+          ${CMAKE_COMMAND} ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER} "${SWINGSPIN_CCACHE}"
+          ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer "${_consumer_flags}")
+# It compiles (two builds of one file): alone, so it does not fight the
+# other tests for the two cores.
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
 if(SWINGSPIN_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
