@@ -190,8 +190,10 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
   sim->add_option("--mcu", options.mcu, "The board's microcontroller, with --firmware")
       ->capture_default_str()
       ->check(CLI::IsMember({"atmega328p", "atmega2560"}));
-  sim->add_option("--elf", options.elf_path,
-                  "The firmware image, with --firmware (default: the one this build made)");
+  sim->add_option(
+      "--elf", options.elf_path,
+      "The firmware image, with --firmware (default: the installed one beside the program, "
+      "else the one this build made)");
   return sim;
 }
 
