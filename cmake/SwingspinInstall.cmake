@@ -76,9 +76,12 @@ install(EXPORT swingspinTargets
   DESTINATION ${_swingspin_config_dir})
 # What the config file re-finds: the static libraries carry their private
 # links too, pkg-config imported targets among them.
-set(SWINGSPIN_CONFIG_HAS_FIRMWARE_SIM FALSE)
+set(SWINGSPIN_CONFIG_SIMAVR_BY_PKGCONFIG FALSE)
 if(TARGET swingspin_firmware_sim)
-  set(SWINGSPIN_CONFIG_HAS_FIRMWARE_SIM TRUE)
+  get_property(_simavr_by_pkgconfig GLOBAL PROPERTY SWINGSPIN_SIMAVR_BY_PKGCONFIG)
+  if(_simavr_by_pkgconfig)
+    set(SWINGSPIN_CONFIG_SIMAVR_BY_PKGCONFIG TRUE)
+  endif()
 endif()
 set(SWINGSPIN_CONFIG_DATA_DIR ${_swingspin_data_dir})
 configure_package_config_file(

@@ -10,6 +10,8 @@
 # target is not defined and the in-the-loop tests say why they skip.
 
 pkg_check_modules(SWINGSPIN_SIMAVR QUIET IMPORTED_TARGET simavr)
+# The installed package's config file finds it again the same way.
+set_property(GLOBAL PROPERTY SWINGSPIN_SIMAVR_BY_PKGCONFIG ${SWINGSPIN_SIMAVR_FOUND})
 if(SWINGSPIN_SIMAVR_FOUND)
   set(_simavr_target PkgConfig::SWINGSPIN_SIMAVR)
 else()
