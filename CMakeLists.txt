@@ -44,6 +44,11 @@ if(SWINGSPIN_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+# Where an installed program finds its data (share/swingspin: rig files,
+# sequences, firmware images), relative to its own folder (bin).
+file(RELATIVE_PATH SWINGSPIN_DATA_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/swingspin)
 include(SwingspinTargets)
 
 # Dependencies (Debian 12 packages; tools/setup installs them) --------------
@@ -58,18 +63,21 @@ pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 pkg_check_modules(LIBGPIODCXX REQUIRED IMPORTED_TARGET libgpiodcxx)
 
 add_subdirectory(core)
+# The AVR firmware of the microcontroller bridge (built with avr-gcc when
+# present) and the wire protocol it shares with the host (the drivers and
+# the simulator link it).
+add_subdirectory(firmware_bridge)
 add_subdirectory(drivers)
 add_subdirectory(sim)
 add_subdirectory(apps)
-# The AVR firmware of the microcontroller bridge (built with avr-gcc when
-# present) and the wire protocol it shares with the host.
-if(EXISTS ${PROJECT_SOURCE_DIR}/firmware_bridge/CMakeLists.txt)
-  add_subdirectory(firmware_bridge)
-endif()
 # `swingspin sim --firmware` runs the images: build them with the binary.
 if(TARGET swingspin_firmware AND TARGET swingspin::firmware_sim)
   add_dependencies(swingspin swingspin_firmware)
 endif()
+
+# cmake --install: libraries, headers, the program and its data, the
+# package files (find_package(swingspin), swingspin.pc).
+include(SwingspinInstall)
 
 if(SWINGSPIN_BUILD_TESTS)
   enable_testing()
