@@ -160,6 +160,11 @@ int run_drive(const DriveOptions& options) {
   double worst_error = 0.0;
   for (std::size_t k = 0; k < targets.size(); ++k) {
     s.hold(waits[k]);
+    if (swingspin::rig::RigSession::stop_requested()) {
+      std::cerr << "swingspin drive: stopped by Ctrl-C before " << targets[k].label
+                << " (the rig holds where it is)\n";
+      return 1;
+    }
     const Target& t = targets[k];
     if (!options.json) {
       std::printf("\n%s  (%s)\n", t.label.c_str(), std::string(to_string(t.mode)).c_str());

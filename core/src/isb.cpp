@@ -1,7 +1,7 @@
 #include "swingspin/core/isb.hpp"
 
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 #include "swingspin/core/angles.hpp"
@@ -42,10 +42,15 @@ IsbAngles isb_from_rotation(const Rotation& q_thorax_humerus) noexcept {
 
 namespace {
 
+/// The shortest text that reads back as `v` (180.0000001 stays itself,
+/// never rounded to a limit it is beyond); nan and inf as words.
 std::string degrees_text(double v) {
+  if (!std::isfinite(v)) {
+    return std::isnan(v) ? "nan" : (v > 0.0 ? "inf" : "-inf");
+  }
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return {buf, r.ptr};
 }
 
 Status check_finite_deg(double v, std::string_view what) {

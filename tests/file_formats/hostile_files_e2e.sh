@@ -133,7 +133,7 @@ for ((i = 0; i < 600; i++)); do
   grep -q '"event":"move"' "$tmp/wait.out" 2>/dev/null && break
   sleep 0.1
 done
-kill -INT "$drive_pid"
+kill -INT "$drive_pid" 2>/dev/null || true
 status=0
 timeout 60 tail --pid="$drive_pid" -f /dev/null || status=$?
 if ((status != 0)); then
@@ -143,7 +143,7 @@ if ((status != 0)); then
 else
   wait "$drive_pid" && code=0 || code=$?
   moves=$(grep -c '"event":"move"' "$tmp/wait.out" || true)
-  if ((moves == 1)) && ((code != 0)); then
+  if ((moves == 1)) && ((code != 0)) && grep -q 'stopped by Ctrl-C' "$tmp/wait.err"; then
     printf 'ok   Ctrl-C during a 3600 s wait ends it (exit %d, 1 move of 2)\n' "$code"
     passed=$((passed + 1))
   else

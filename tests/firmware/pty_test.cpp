@@ -38,6 +38,23 @@ TEST(FirmwarePty, TheBridgeDriverDrivesTheSimulatedBoardOverAPtyInRealTime) {
   Status run_status;
   const auto wall0 = std::chrono::steady_clock::now();
   std::thread board([&] { run_status = s.run(stop); });
+  // However the test ends (a failed ASSERT returns early), the board stops
+  // and its thread is joined.
+  struct Joiner {
+    std::atomic<bool>& stop;
+    std::thread& thread;
+    Joiner(std::atomic<bool>& s, std::thread& t) : stop(s), thread(t) {}
+    Joiner(const Joiner&) = delete;
+    Joiner& operator=(const Joiner&) = delete;
+    Joiner(Joiner&&) = delete;
+    Joiner& operator=(Joiner&&) = delete;
+    ~Joiner() {
+      stop = true;
+      if (thread.joinable()) {
+        thread.join();
+      }
+    }
+  } joiner(stop, board);
 
   drivers::SerialOptions so;
   so.port = s.path();
@@ -81,7 +98,7 @@ TEST(FirmwarePty, TheBridgeDriverDrivesTheSimulatedBoardOverAPtyInRealTime) {
     if (!first_after && now && now != before) {
       first_after = now;
     }
-    if (first_after && *now >= *first_after + 200U && imu > 30U) {
+    if (first_after && now && *now >= *first_after + 200U && imu > 30U) {
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -89,10 +106,11 @@ TEST(FirmwarePty, TheBridgeDriverDrivesTheSimulatedBoardOverAPtyInRealTime) {
   ASSERT_TRUE(first_after) << "no status report from the board after the last command";
   ASSERT_GE(*uptime_ms(), *first_after + 200U) << "the board's clock stopped";
   EXPECT_EQ((*bus)->state(), DeviceState::active) << (*bus)->last_error();
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   stop = true;
   board.join();
+  // Read after the board has stopped: it ran no further than this.
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   ASSERT_TRUE(run_status) << run_status.error().message;
 
   // The board ran in step with the wall clock: never ahead of it, and what

@@ -5,9 +5,11 @@
 // kinematics, and the plan's samples.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <memory>
+#include <thread>
 
 #include "rig_test_support.hpp"
 #include "support/allocation_counter.hpp"
@@ -133,6 +135,34 @@ TEST(SessionSteps, AMoveIsRefusedWhileOneRunsAfterAStopOrWhenUnreachable) {
   EXPECT_NE(stopped.error().message.find("e-stop is latched"), std::string::npos);
   ASSERT_TRUE(s.recover().ok());
   EXPECT_TRUE(s.start_move(isb_deg(0, 30, 0), PlanMode::swing_then_spin).ok());
+}
+
+// A simulated rig paced to the wall clock (--realtime), after a pause of
+// the caller (planning, printing): the pause is not run as a burst of
+// catch-up ticks, which would hold for no wall time at all, and a hold
+// takes at least its own length of wall time. (A lower bound: a loaded
+// machine only makes it longer.) Then the paced loop's wake-up latency is
+// measured on the wall clock: finite, never negative.
+TEST(SessionSteps, APausedRealtimeSessionTakesUpTheWallClockWithoutABurst) {
+  SessionOptions so;
+  so.rate_hz = 100.0;
+  so.realtime = true;
+  auto opened = RigSession::open_simulated(gimbal(), so);
+  ASSERT_TRUE(opened.has_value()) << opened.error().message;
+  RigSession& s = **opened;
+  s.hold(0.05);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the caller's pause
+  const double rig0 = s.time_s();
+  const auto w0 = std::chrono::steady_clock::now();
+  s.hold(0.1);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  EXPECT_NEAR(s.time_s() - rig0, 0.1, 1e-9);
+  EXPECT_GE(wall_s, 0.09) << "the hold after a pause ran as a burst of catch-up ticks";
+  const drivers::LoopStats st = s.loop_stats();
+  EXPECT_GE(st.wake_latency_median_s, 0.0);
+  EXPECT_LE(st.wake_latency_median_s, st.wake_latency_max_s);
+  EXPECT_TRUE(std::isfinite(st.wake_latency_max_s));
 }
 
 // The session's tick (the loop, the controller, the simulated servos) through

@@ -17,6 +17,9 @@ extern "C" void on_stop_signal(int /*signal*/) {
   g_stop_requested.store(true);
 }
 
+/// The longest piece a hold() runs as one run_ticks (an hour).
+constexpr double kHoldChunk_s = 3600.0;
+
 /// The simulated rig's clock, slowed to the wall clock when asked.
 class PacedClock final : public Clock {
  public:
@@ -29,6 +32,18 @@ class PacedClock final : public Clock {
   /// The wall clock's lateness: how late the paced loop really woke.
   [[nodiscard]] double wake_lateness_s(double deadline_s) const noexcept override {
     return wall_.now_s() - (wall0_ + deadline_s);
+  }
+  /// Before a run of ticks: a caller that paused for more than a period
+  /// (planning, printing, waiting for a page) left the simulated time
+  /// behind the wall clock. The loop on the system clock starts a new grid
+  /// of deadlines then (RtLoop::run); here the simulated time is taken up
+  /// from the wall clock's now, so the pause is neither run as a burst of
+  /// late ticks nor counted as lateness. Within a run, lateness counts.
+  void resume(double period_s) noexcept {
+    const double behind = wall_.now_s() - (wall0_ + sim_.now_s());
+    if (behind > period_s) {
+      wall0_ += behind;
+    }
   }
 
  private:
@@ -231,6 +246,9 @@ void RigSession::run_ticks(std::size_t n) {
   std::size_t left = n;
   DigitalOutput* power = hw_.power.get();
   const ControllerState at_start = controller_->state();
+  if (sim_ && pacing_) {  // a simulated rig paced to the wall clock
+    static_cast<PacedClock*>(pacing_.get())->resume(loop_->period_s());
+  }
   loop_->run([&]() noexcept {
     const bool stop = g_stop_requested.load(std::memory_order_relaxed);
     if (stop) {
@@ -443,18 +461,28 @@ bool RigSession::stop_requested() noexcept {
 }
 
 void RigSession::hold(double seconds) {
-  // NaN, negative and over-long holds are no holds beyond kMaxHold_s (the
-  // sequence parser refuses waits over an hour with their line).
-  if (!(seconds > 0.0)) {
+  // NaN, infinite and negative holds are none. A long hold runs in chunks
+  // of at most kHoldChunk_s (tick counts stay small), ending early as
+  // run_ticks does: on a stop signal, or a stop or fault that latched.
+  if (!(seconds > 0.0) || !std::isfinite(seconds)) {
     return;
   }
-  seconds = std::min(seconds, kMaxHold_s);
-  const auto n = static_cast<std::size_t>(std::llround(seconds * options_.rate_hz));
-  if (n > 0) {
-    const auto w0 = std::chrono::steady_clock::now();
-    run_ticks(n);
-    wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  const ControllerState at_start = controller_->state();
+  const auto w0 = std::chrono::steady_clock::now();
+  while (seconds > 0.0) {
+    const double chunk = std::min(seconds, kHoldChunk_s);
+    seconds -= chunk;
+    const auto n = static_cast<std::size_t>(std::llround(chunk * options_.rate_hz));
+    if (n > 0) {
+      run_ticks(n);
+    }
+    const ControllerState now = controller_->state();
+    const bool halted = now == ControllerState::stopped || now == ControllerState::fault;
+    if (stop_requested() || (halted && now != at_start)) {
+      break;
+    }
   }
+  wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
 }
 
 }  // namespace swingspin::rig

@@ -42,9 +42,6 @@ struct HardwareParts {
   std::string description;  ///< for the user: "Maestro on /dev/ttyACM0"
 };
 
-/// The longest hold() runs, in seconds (an hour: a sequence's longest wait).
-inline constexpr double kMaxHold_s = 3600.0;
-
 struct SessionOptions {
   double rate_hz = 100.0;  ///< loop rate (hobby servos: 100 Hz; up to 1000)
   bool realtime = false;   ///< pace the simulated rig to the wall clock
@@ -100,9 +97,9 @@ class RigSession {
   /// within the limits (for jogging one joint).
   Result<MoveResult> move_joints(const JointAngles& target_rad,
                                  const std::function<void(const MoveProgress&)>& progress = {});
-  /// Holds the pose for `seconds` of rig time (at most kMaxHold_s; none
-  /// for NaN or a negative time). Ends within a tick of a stop signal, or
-  /// of a stop or fault that latches meanwhile.
+  /// Holds the pose for `seconds` of rig time (none for NaN, infinite or
+  /// negative times). Ends within a tick of a stop signal, or of a stop or
+  /// fault that latches meanwhile.
   void hold(double seconds);
 
   /// Plans a move from where the rig is commanded to `target` (checked
@@ -111,9 +108,11 @@ class RigSession {
   /// is running (out_of_range "still moving"), after a stop or a fault, or
   /// when the controller refuses the plan. Setup-time (plans, allocates).
   Status start_move(const Rotation& target, PlanMode mode);
-  /// Runs `n` ticks of the loop: rig time moves on n periods (the
-  /// simulated clock, or the wall clock on hardware). Real-time safe
-  /// inside; the Ctrl-C flag (install_stop_signals) latches the stop.
+  /// Runs at most `n` ticks of the loop: rig time moves on a period a tick
+  /// (the simulated clock, or the wall clock on hardware). Real-time safe
+  /// inside; the Ctrl-C flag (install_stop_signals) latches the stop and
+  /// ends the ticks after that one, as does a stop or fault that latches
+  /// during them.
   void tick(std::size_t n = 1);
   /// No move is running (the last one ended, stopped or faulted).
   [[nodiscard]] bool move_done() const noexcept { return controller_->plan_done(); }
