@@ -425,7 +425,7 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   EXPECT_TRUE(f->log.power);
   EXPECT_EQ(s.controller().state(), ControllerState::idle);
   // The first hold ends on the tick the e-stop latched; the second, begun
-  // stopped, holds on and its failed write faults the bus.
+  // stopped, ends on the tick whose failed write faults the bus.
   EXPECT_THAT(f->log.events, ElementsAre("power on", "activate", "write", "power off",
                                          "reconnect unpowered", "power on", "activate"));
   EXPECT_THAT(f->log.power_states, ElementsAre(true, false, true));
