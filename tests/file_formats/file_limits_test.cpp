@@ -30,6 +30,7 @@
 #include "swingspin/rigfile/devices.hpp"
 #include "swingspin/rigfile/rig_edit.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
+#include "temp_dir.hpp"
 
 #ifndef SWINGSPIN_TEST_RIGS_DIR
 #error "SWINGSPIN_TEST_RIGS_DIR must name the source tree's rigs/ folder"
@@ -51,31 +52,9 @@ std::string read_text(const std::string& path) {
 const std::string kGimbalPath = std::string(SWINGSPIN_TEST_RIGS_DIR) + "/gimbal_yxy.toml";
 
 /// A folder of its own for each test, removed after it.
-class TempDir {
+class TempDir : public file_formats_test::TempDir {
  public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("swingspin_limits_" + std::to_string(::getpid()) + "_" + info->name());
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  TempDir(TempDir&&) = delete;
-  TempDir& operator=(TempDir&&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  [[nodiscard]] std::string write(const std::string& name, const std::string& text) const {
-    const std::string p = (path_ / name).string();
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-
- private:
-  std::filesystem::path path_;
+  TempDir() : file_formats_test::TempDir("swingspin_limits_") {}
 };
 
 std::string dotted(const std::string& part, std::size_t parts) {

@@ -32,6 +32,7 @@
 #include "swingspin/readout_io/recording.hpp"
 #include "swingspin/rigfile/rig_edit.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
+#include "temp_dir.hpp"
 
 #ifndef SWINGSPIN_TEST_RIGS_DIR
 #error "SWINGSPIN_TEST_RIGS_DIR must name the source tree's rigs/ folder"
@@ -150,27 +151,9 @@ void expect_angle(double written, double read, const std::string& what) {
 }
 
 /// A folder of its own for each test, removed after it.
-class TempDir {
+class TempDir : public file_formats_test::TempDir {
  public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("swingspin_roundtrip_" + std::to_string(::getpid()) + "_" + info->name());
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  TempDir(TempDir&&) = delete;
-  TempDir& operator=(TempDir&&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  [[nodiscard]] std::string path(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
+  TempDir() : file_formats_test::TempDir("swingspin_roundtrip_") {}
 };
 
 // --- calibration files -------------------------------------------------------
