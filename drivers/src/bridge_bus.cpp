@@ -227,6 +227,31 @@ Status BridgeBus::handshake(const std::string& where) {
   // Rounds of steps 2-4, until boot_wait_s has passed and at least
   // failure_threshold rounds were made; each round bounded by its own
   // attempts, so a clock that never moves cannot make this spin.
+  // One transaction of the handshake, attempted up to per_transaction
+  // times: `request` (no payload) sent, then `reply` awaited (an Ack must
+  // carry the request's type and seq; a Hello is any Hello).
+  const auto exchange = [&](std::uint8_t request, std::uint8_t reply, double deadline) {
+    Attempt r = Attempt::timeout;
+    for (int i = 0; i < per_transaction && r != Attempt::ok; ++i) {
+      if (i > 0) {
+        ++link_.counters().retries;
+      }
+      ++link_.counters().transactions;
+      std::uint8_t seq = 0;
+      r = send(request, nullptr, 0, &seq);
+      if (r == Attempt::ok) {
+        r = reply == bp::msg::kAck ? wait_for(reply, request, seq, deadline)
+                                   : wait_for(reply, 0, 0, deadline);
+      }
+      if (r == Attempt::timeout) {
+        ++link_.counters().timeouts;
+      }
+      if (r == Attempt::link_lost) {
+        break;
+      }
+    }
+    return r;
+  };
   const int max_rounds =
       min_rounds +
       static_cast<int>(std::ceil(options_.boot_wait_s / (per_transaction * deadline_s(7, 20)))) + 1;
@@ -241,24 +266,7 @@ Status BridgeBus::handshake(const std::string& where) {
     // Step 3: Hello, asked again every reply deadline; frames before it
     // are read and not acted on.
     awaiting_hello_ = true;
-    a = Attempt::timeout;
-    for (int i = 0; i < per_transaction && a != Attempt::ok; ++i) {
-      if (i > 0) {
-        ++link_.counters().retries;
-      }
-      ++link_.counters().transactions;
-      std::uint8_t seq = 0;
-      a = send(bp::msg::kHelloRequest, nullptr, 0, &seq);
-      if (a == Attempt::ok) {
-        a = wait_for(bp::msg::kHello, 0, 0, deadline_s(7, 20));
-      }
-      if (a == Attempt::timeout) {
-        ++link_.counters().timeouts;
-      }
-      if (a == Attempt::link_lost) {
-        break;
-      }
-    }
+    a = exchange(bp::msg::kHelloRequest, bp::msg::kHello, deadline_s(7, 20));
     if (a == Attempt::link_lost) {
       break;
     }
@@ -270,24 +278,7 @@ Status BridgeBus::handshake(const std::string& where) {
     awaiting_hello_ = false;
     // Step 4: the board answers now (its Ack carries our type and seq).
     std::uint8_t result = 0;
-    a = Attempt::timeout;
-    for (int i = 0; i < per_transaction && a != Attempt::ok; ++i) {
-      if (i > 0) {
-        ++link_.counters().retries;
-      }
-      ++link_.counters().transactions;
-      std::uint8_t seq = 0;
-      a = send(bp::msg::kOutputsOff, nullptr, 0, &seq);
-      if (a == Attempt::ok) {
-        a = wait_for(bp::msg::kAck, bp::msg::kOutputsOff, seq, deadline_s(8, 10));
-      }
-      if (a == Attempt::timeout) {
-        ++link_.counters().timeouts;
-      }
-      if (a == Attempt::link_lost) {
-        break;
-      }
-    }
+    a = exchange(bp::msg::kOutputsOff, bp::msg::kAck, deadline_s(8, 10));
     if (a == Attempt::ok) {
       result = got_ack_.result;
       in_handshake_ = false;

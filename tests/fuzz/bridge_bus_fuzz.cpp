@@ -113,11 +113,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (bus) {
     std::uint16_t seq = 0;
     for (int step = 0; step < 64 && !in.empty(); ++step) {
-      ServoBus::Units u{};
-      for (std::size_t j = 0; j < 3; ++j) {
-        u[j] =
-            in.mostly(rig.joints[j].servo.min_units - 100.0, rig.joints[j].servo.max_units + 100.0);
-      }
+      const ServoBus::Units u = swingspin::fuzz::fuzzed_targets(in, rig, 100.0);
       clock.wait(in.real(0.0, 0.05));
       switch (in.integer<int>(0, 11)) {
         case 0:

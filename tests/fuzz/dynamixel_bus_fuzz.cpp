@@ -58,13 +58,9 @@ void check_goals(const swingspin::servo_test::FakeDynamixelBus& fake,
   }
 }
 
+/// Mostly inside the servo range, sometimes far out or not a number.
 ServoBus::Units targets(FuzzInput& in, const swingspin::RigDescription& rig) {
-  ServoBus::Units u{};
-  for (std::size_t j = 0; j < 3; ++j) {
-    // Mostly inside the servo range, sometimes far out or not a number.
-    u[j] = in.mostly(rig.joints[j].servo.min_units - 50.0, rig.joints[j].servo.max_units + 50.0);
-  }
-  return u;
+  return swingspin::fuzz::fuzzed_targets(in, rig, 50.0);
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "fuzz_input.hpp"
+#include "swingspin/core/rig.hpp"
 #include "swingspin/core/seams.hpp"
 #include "swingspin/drivers/byte_stream.hpp"
 
@@ -146,5 +147,18 @@ class FuzzedStream final : public drivers::ByteStream {
   bool link_lost_ = false;
   std::string name_ = "fuzzed";
 };
+
+/// Targets for a bus fuzzer: each joint's mostly within its servo range
+/// widened by `margin_units` either side, sometimes far out or not a
+/// number (FuzzInput::mostly).
+inline ServoBus::Units fuzzed_targets(FuzzInput& in, const RigDescription& rig,
+                                      double margin_units) {
+  ServoBus::Units u{};
+  for (std::size_t j = 0; j < 3; ++j) {
+    u[j] = in.mostly(rig.joints[j].servo.min_units - margin_units,
+                     rig.joints[j].servo.max_units + margin_units);
+  }
+  return u;
+}
 
 }  // namespace swingspin::fuzz

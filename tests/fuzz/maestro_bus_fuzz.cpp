@@ -84,11 +84,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   auto bus = drv::MaestroBus::open(rig, make_stream(), opener, options);
   if (bus) {
     for (int step = 0; step < 48 && !in.empty(); ++step) {
-      ServoBus::Units u{};
-      for (std::size_t j = 0; j < 3; ++j) {
-        u[j] =
-            in.mostly(rig.joints[j].servo.min_units - 100.0, rig.joints[j].servo.max_units + 100.0);
-      }
+      const ServoBus::Units u = swingspin::fuzz::fuzzed_targets(in, rig, 100.0);
       switch (in.integer<int>(0, 7)) {
         case 0:
           static_cast<void>((*bus)->activate(u));

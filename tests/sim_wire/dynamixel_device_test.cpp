@@ -15,19 +15,10 @@
 namespace swingspin::sim::wire {
 namespace {
 
+// The helpers, and the names dynamixel_test_support.hpp takes from
+// wire_test_support.hpp.
 using namespace dxl_test;  // NOLINT(google-build-using-namespace): the tests' helpers
-namespace dxa = dynamixel_address;
-using wire_test::Bytes;
-using wire_test::CaptureSink;
-using wire_test::cat;
-using wire_test::dxl_instruction;
-using wire_test::dynamixel_rig;
-using wire_test::feed;
-using wire_test::le;
-using wire_test::make_rig;
 using wire_test::reference_crc16;
-using wire_test::run_for;
-using wire_test::with_crc16;
 
 TEST(DynamixelCrc16, MatchesTheCheckValueTheEManualsExamplesAndPolynomialDivision) {
   const Bytes check = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
