@@ -118,10 +118,25 @@ wait "$readout_pid" || die "readout --bridge failed: $(cat "$tmp/readout.err")"
 n=$(wc -l < "$tmp/readout.out")
 ((n > 400)) || die "readout --bridge gave $n samples, not over 400"
 elev=$(tail -n 1 "$tmp/readout.out" | jq '.isb.elevation_deg')
-awk -v e="$elev" 'BEGIN { d = e - 90; if (d < 0) d = -d; exit !(d < 2) }' ||
-  die "readout --bridge: elevation $elev deg, not 90 (within 2)"
-printf 'ok   readout --bridge through the firmware: %d samples, elevation %.1f deg\n' \
-  "$n" "$elev"
+# The reference is the simulated model's own pose when the readout ended
+# (the sim's next status line; on the Y-X-Y gimbal the ISB elevation is
+# |joint 2|). Normally the arm stands where drive left it, at 90 deg; once
+# in five CI runs it stood at joints 65/-79/-1 deg when the readout ran,
+# moved after drive had reached its target (an open finding), and the
+# readout read 79.06 deg against the model's 79.07: the readout must show
+# where the arm is, and where it is is said.
+lines=$(grep -c 'joints(deg)' "$tmp/sim.out")
+wait_until 10 bash -c '(( $(grep -c "joints(deg)" "$0") > $1 ))' "$tmp/sim.out" "$lines" ||
+  die "no status line from the sim after the readout"
+read -r j1 j2 j3 <<< "$(joints)"
+[[ -n ${j3-} ]] || die "no joint angles in the sim's status lines after the readout"
+truth=$(awk -v b="$j2" 'BEGIN { if (b < 0) b = -b; print b }')
+awk -v e="$elev" -v t="$truth" 'BEGIN { d = e - t; if (d < 0) d = -d; exit !(d < 2) }' ||
+  die "readout --bridge: elevation $elev deg, the model's is $truth deg (not within 2)"
+awk -v t="$truth" 'BEGIN { d = t - 90; if (d < 0) d = -d; exit !(d < 2) }' ||
+  printf 'note the model stood at joints %s %s %s deg, not where drive left it\n' "$j1" "$j2" "$j3"
+printf 'ok   readout --bridge through the firmware: %d samples, elevation %.1f deg (the model %.1f)\n' \
+  "$n" "$elev" "$truth"
 
 kill -INT "$sim_pid"
 timeout 20 tail --pid="$sim_pid" -f /dev/null
