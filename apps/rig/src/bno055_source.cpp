@@ -16,34 +16,21 @@ using detail::driver_detail;
 using detail::serial_opener;
 using detail::up_name;
 
-class Bno055Source final : public SampleSource {
+class Bno055Source final : public detail::PolledSensorSource<drivers::Bno055Sensor> {
  public:
   static Result<std::unique_ptr<SampleSource>> create(const std::string& port,
                                                       const DeviceSourceOptions& o);
 
-  Status poll(std::vector<SourceSample>& out) override;
   [[nodiscard]] SourceStatus status() const override;
-  [[nodiscard]] const std::string& description() const noexcept override { return description_; }
   [[nodiscard]] SourceKind kind() const noexcept override { return SourceKind::bno055; }
   [[nodiscard]] double nominal_rate_hz() const noexcept override {
     return sensor_->options().sample_rate_hz;
   }
-  [[nodiscard]] bool paced() const noexcept override { return true; }
-  [[nodiscard]] Eigen::Vector3d up_world() const noexcept override { return up_; }
-  [[nodiscard]] bool has_thorax_sensor() const noexcept override { return false; }
   Status save_sensor_profile(const std::string& path) override;
 
  private:
   Bno055Source() = default;
-  // The clock first: the sensor's reader uses it until the sensor is gone.
-  drivers::SystemClock clock_;
-  std::unique_ptr<drivers::Bno055Sensor> sensor_;
   std::string port_;
-  Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
-  /// q_chip_remapped^-1: turns a remapped sample back into the chip's axes.
-  Rotation q_remapped_chip_ = Rotation::identity();
-  detail::SensorPolling<drivers::Bno055Sensor> polling_;
-  std::string description_;
 };
 
 Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& port,
@@ -65,6 +52,9 @@ Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& po
     }
     bo.axis_remap = *remap;
   }
+  // The fusion runs on the remapped axes; the driver turns each sample back
+  // into the chip's own axes, which the segment calibration expects.
+  bo.output_axes = drivers::Bno055OutputAxes::chip;
   if (!o.bno055_profile.empty()) {
     bo.calibration_file = o.bno055_profile;
   }
@@ -87,7 +77,6 @@ Result<std::unique_ptr<SampleSource>> Bno055Source::create(const std::string& po
   }
   s->sensor_ = std::move(sensor).value();
   s->port_ = port;
-  s->q_remapped_chip_ = drivers::bno055::remap_rotation(bo.axis_remap).inverse();
   s->up_ = device_up(o);
   s->description_ = "BNO055 on " + port + " (" + o.bno055_mode + ", " +
                     format("%.0f Hz", bo.sample_rate_hz) + ", world " + up_name(s->up_);
@@ -122,20 +111,8 @@ Status Bno055Source::save_sensor_profile(const std::string& path) {
   return {};
 }
 
-Status Bno055Source::poll(std::vector<SourceSample>& out) {
-  if (std::optional<OrientationSample> s = polling_.poll(*sensor_, clock_)) {
-    SourceSample o;
-    o.t_s = s->t_s;
-    o.q_world_imu = s->q_world_imu * q_remapped_chip_;  // the chip's own axes
-    o.sensor_calibration = s->calibration;
-    o.stale = false;  // read() gives no sample while stale
-    out.push_back(o);
-  }
-  return {};
-}
-
 SourceStatus Bno055Source::status() const {
-  SourceStatus st = polling_.status(*sensor_, clock_);
+  SourceStatus st = driver_status();
   st.fault_message = sensor_->fault_message();
   if (!polling_.reconnect_error().empty()) {
     st.fault_message += (st.fault_message.empty() ? "" : "; ") + std::string("reconnecting: ") +

@@ -96,6 +96,19 @@ double turned_rad(const CalibrationSample& reference, const SourceSample& s) {
   return reference.q_world_imu.angular_distance_rad(s.q_world_imu);
 }
 
+/// pump(), keeping only the samples a calibration can use: a two-sensor
+/// source's samples without their thorax part are dropped.
+Status pump_usable(SampleSource& source, std::vector<SourceSample>& batch,
+                   CalibrationObserver& observer) {
+  if (Status st = pump(source, batch, observer); !st) {
+    return st;
+  }
+  if (source.has_thorax_sensor()) {
+    std::erase_if(batch, [](const SourceSample& s) { return !s.q_world_thorax_imu; });
+  }
+  return {};
+}
+
 Result<SegmentCalibration> static_window(SampleSource& source, const CalibrationProcedure& p,
                                          CalibrationObserver& observer, std::size_t& restarts) {
   if (Status st = perform_and_wait(source, RigAction::hold_reference, p.timeout_s, observer); !st) {
@@ -107,16 +120,12 @@ Result<SegmentCalibration> static_window(SampleSource& source, const Calibration
   std::vector<CalibrationSample> window;
   std::vector<SourceSample> batch;
   const double t0 = source.status().now_s;
-  const bool thorax = source.has_thorax_sensor();
   const double limit = p.core.max_deviation_rad;
   for (;;) {
-    if (Status st = pump(source, batch, observer); !st) {
+    if (Status st = pump_usable(source, batch, observer); !st) {
       return st.error();
     }
     for (const SourceSample& s : batch) {
-      if (thorax && !s.q_world_thorax_imu) {
-        continue;
-      }
       if (!window.empty()) {
         const CalibrationSample& first = window.front();
         double moved = first.q_world_imu.angular_distance_rad(s.q_world_imu);
@@ -185,17 +194,13 @@ Result<SegmentCalibration> flexion_movement(SampleSource& source, const Calibrat
   std::vector<CalibrationSample> movement;
   std::vector<SourceSample> batch;
   const double t0 = source.status().now_s;
-  const bool thorax = source.has_thorax_sensor();
   double peak_rad = 0.0;
   double now_rad = 0.0;
   for (;;) {
-    if (Status st = pump(source, batch, observer); !st) {
+    if (Status st = pump_usable(source, batch, observer); !st) {
       return st.error();
     }
     for (const SourceSample& s : batch) {
-      if (thorax && !s.q_world_thorax_imu) {
-        continue;
-      }
       movement.push_back({s.t_s, s.q_world_imu, s.q_world_thorax_imu});
       now_rad = turned_rad(reference, s);
       peak_rad = std::max(peak_rad, now_rad);

@@ -6,11 +6,13 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
 #include "swingspin/core/result.hpp"
 #include "swingspin/core/seams.hpp"
+#include "swingspin/drivers/rt_loop.hpp"
 #include "swingspin/drivers/serial_port.hpp"
 #include "swingspin/rig/device_source.hpp"
 #include "swingspin/rig/source.hpp"
@@ -71,6 +73,42 @@ class SensorPolling {
   std::optional<double> last_t_s_;
   double next_reconnect_s_ = 0.0;
   std::string reconnect_error_;
+};
+
+/// The part the BNO055 and HID sources share: one threaded orientation
+/// sensor on the system clock, read through SensorPolling, in a world
+/// whose vertical the options give. A sample is passed on as the driver
+/// gives it (in the sensor's own axes: the BNO055 driver turns a remapped
+/// sample back itself, Bno055OutputAxes::chip).
+template <class Sensor>
+class PolledSensorSource : public SampleSource {
+ public:
+  Status poll(std::vector<SourceSample>& out) override {
+    if (std::optional<OrientationSample> s = polling_.poll(*sensor_, clock_)) {
+      SourceSample o;
+      o.t_s = s->t_s;
+      o.q_world_imu = s->q_world_imu;
+      o.sensor_calibration = s->calibration;
+      o.stale = false;  // the driver's read() gives no sample while stale
+      out.push_back(o);
+    }
+    return {};
+  }
+  [[nodiscard]] const std::string& description() const noexcept override { return description_; }
+  [[nodiscard]] bool paced() const noexcept override { return true; }
+  [[nodiscard]] Eigen::Vector3d up_world() const noexcept override { return up_; }
+  [[nodiscard]] bool has_thorax_sensor() const noexcept override { return false; }
+
+ protected:
+  /// The status's part that comes from the driver.
+  [[nodiscard]] SourceStatus driver_status() const { return polling_.status(*sensor_, clock_); }
+
+  // The clock first: the sensor's reader uses it until the sensor is gone.
+  drivers::SystemClock clock_;
+  std::unique_ptr<Sensor> sensor_;
+  Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
+  SensorPolling<Sensor> polling_;
+  std::string description_;
 };
 
 }  // namespace swingspin::rig::detail

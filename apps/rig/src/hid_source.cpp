@@ -14,29 +14,19 @@ namespace {
 using detail::device_up;
 using detail::up_name;
 
-class HidSource final : public SampleSource {
+class HidSource final : public detail::PolledSensorSource<drivers::HidOrientationSensor> {
  public:
   static Result<std::unique_ptr<SampleSource>> create(const std::string& path,
                                                       const DeviceSourceOptions& o);
 
-  Status poll(std::vector<SourceSample>& out) override;
   [[nodiscard]] SourceStatus status() const override;
-  [[nodiscard]] const std::string& description() const noexcept override { return description_; }
   [[nodiscard]] SourceKind kind() const noexcept override { return SourceKind::hid; }
   [[nodiscard]] double nominal_rate_hz() const noexcept override {
     return 1.0 / sensor_->period_s();
   }
-  [[nodiscard]] bool paced() const noexcept override { return true; }
-  [[nodiscard]] Eigen::Vector3d up_world() const noexcept override { return up_; }
-  [[nodiscard]] bool has_thorax_sensor() const noexcept override { return false; }
 
  private:
   HidSource() = default;
-  drivers::SystemClock clock_;
-  std::unique_ptr<drivers::HidOrientationSensor> sensor_;
-  Eigen::Vector3d up_ = Eigen::Vector3d::UnitZ();
-  detail::SensorPolling<drivers::HidOrientationSensor> polling_;
-  std::string description_;
 };
 
 Result<std::unique_ptr<SampleSource>> HidSource::create(const std::string& path_given,
@@ -76,19 +66,8 @@ Result<std::unique_ptr<SampleSource>> HidSource::create(const std::string& path_
   return std::unique_ptr<SampleSource>(std::move(s));
 }
 
-Status HidSource::poll(std::vector<SourceSample>& out) {
-  if (std::optional<OrientationSample> s = polling_.poll(*sensor_, clock_)) {
-    SourceSample o;
-    o.t_s = s->t_s;
-    o.q_world_imu = s->q_world_imu;
-    o.sensor_calibration = s->calibration;
-    out.push_back(o);
-  }
-  return {};
-}
-
 SourceStatus HidSource::status() const {
-  SourceStatus st = polling_.status(*sensor_, clock_);
+  SourceStatus st = driver_status();
   if (st.fault == DeviceFault::link_lost) {
     st.fault_message =
         "the HID device went away" + (polling_.reconnect_error().empty()
