@@ -101,9 +101,12 @@ Bytes ping(std::uint8_t id) {
   return dxl_instruction(id, 0x01, {});
 }
 
+/// Until the server's rig time reaches t_s (a hang guard of 60 s of wall
+/// time, far beyond any wait here).
 void wait_for_rig_time(const WireServer& server, double t_s) {
-  for (int i = 0; i < 400 && server.now_s() < t_s; ++i) {
-    sleep_s(0.005);
+  const Clock::time_point give_up = Clock::now() + std::chrono::seconds(60);
+  while (server.now_s() < t_s && Clock::now() < give_up) {
+    sleep_s(0.002);
   }
 }
 
@@ -112,7 +115,11 @@ void wait_for_rig_time(const WireServer& server, double t_s) {
 // Timing on a shared host: every trial must respect the lower bounds (the
 // server never sends early), and the best of the trials the upper bound (a
 // busy host may delay any one of them: trials go on, up to 20, until one
-// meets it).
+// meets it). The upper bound's slack, kLateSlack_s, is wide: it catches a
+// reply held for a poll or a whole extra reply time, not a scheduler's
+// wake-up, which a loaded 2-core host can stretch to several milliseconds
+// on every trial.
+constexpr double kLateSlack_s = 0.025;
 
 TEST(WireTime, APingAt9600BaudTakesItsBytesOnTheLinePlusTheReturnDelay) {
   DynamixelDeviceConfig config;
@@ -124,7 +131,7 @@ TEST(WireTime, APingAt9600BaudTakesItsBytesOnTheLinePlusTheReturnDelay) {
   const double expected_first_s = 10 * byte_s + 500e-6 + byte_s;      // 11.96 ms
   const double expected_last_s = 10 * byte_s + 500e-6 + 14 * byte_s;  // 25.5 ms
   double best_last_s = 1e9;
-  for (int trial = 0; trial < 20 && !(best_last_s < expected_last_s + 0.005); ++trial) {
+  for (int trial = 0; trial < 20 && !(best_last_s < expected_last_s + kLateSlack_s); ++trial) {
     const Clock::time_point sent = Clock::now();
     ASSERT_TRUE(host.write_all(ping(1)));      // 10 bytes in
     const Bytes reply = host.read_n(14, 1.0);  // 14 bytes out
@@ -135,7 +142,7 @@ TEST(WireTime, APingAt9600BaudTakesItsBytesOnTheLinePlusTheReturnDelay) {
     EXPECT_GE(last_s, expected_last_s - 1e-4);
     best_last_s = std::min(best_last_s, last_s);
   }
-  EXPECT_LT(best_last_s, expected_last_s + 0.005);
+  EXPECT_LT(best_last_s, expected_last_s + kLateSlack_s);
 }
 
 TEST(WireTime, AddedLatencyAndJitterDelayRepliesWithinTheirBounds) {
@@ -151,7 +158,7 @@ TEST(WireTime, AddedLatencyAndJitterDelayRepliesWithinTheirBounds) {
   double best_s = 1e9;
   std::uint64_t pings = 0;
   // At least 4 trials; more (up to 20) until one meets the upper bound.
-  for (int i = 0; i < 20 && (i < 4 || !(best_s < 0.040 + 0.005)); ++i) {
+  for (int i = 0; i < 20 && (i < 4 || !(best_s < 0.040 + kLateSlack_s)); ++i) {
     const Clock::time_point sent = Clock::now();
     ASSERT_TRUE(host.write_all(ping(2)));
     ASSERT_EQ(host.read_n(14, 1.0).size(), 14U);
@@ -160,7 +167,7 @@ TEST(WireTime, AddedLatencyAndJitterDelayRepliesWithinTheirBounds) {
     EXPECT_GE(t, 0.030);
     best_s = std::min(best_s, t);
   }
-  EXPECT_LT(best_s, 0.040 + 0.005);
+  EXPECT_LT(best_s, 0.040 + kLateSlack_s);
   EXPECT_EQ(s.server->fault_counters(s.id).replies_delayed, pings);
 }
 
@@ -170,11 +177,16 @@ TEST(WirePace, RigTimeRunsAtThePaceTimesTheWallClock) {
   DynamixelSetup s = serve_dynamixel({}, {}, wire);
   const double t0 = s.server->now_s();
   const Clock::time_point w0 = Clock::now();
-  sleep_s(0.2);
+  // Rig time is pace x wall time, read from the server thread's last
+  // wake-up: either end may lag by a wake-up. Over 2 s of wall time a
+  // wake-up as late as 0.2 s (a heavily loaded host) keeps the ratio
+  // within the bounds; a server that ran at pace 1, or ticked without
+  // scaling, would be far outside them.
+  wait_for_rig_time(*s.server, t0 + 20.0);
   const double rig_s = s.server->now_s() - t0;
   const double wall_s = seconds_between(w0, Clock::now());
-  // Either end may lag the wall clock by a wake-up of the server thread.
-  EXPECT_GT(rig_s / wall_s, 8.0);
+  EXPECT_GE(rig_s, 20.0);
+  EXPECT_GT(rig_s / wall_s, 9.0);
   EXPECT_LT(rig_s / wall_s, 11.0);
 }
 
@@ -186,8 +198,9 @@ TEST(MaestroOnThePty, SetTargetThenGetPositionRampsAtTheSpeedAndTheHumerusMoves)
   MaestroSetup s = serve_maestro(nullptr, wire);
   HostPort host(s.server->path(s.id));
   const Rotation q0 = s.server->with_rig([](SimRig& r) { return r.model().q_thorax_humerus(); });
-  // 1100 us (joint 1 at 0), speed 40 (1000 us/s), then 1700 us: 0.6 s.
-  ASSERT_TRUE(host.write_all({0x84, 0x00, 0x30, 0x22, 0x87, 0x00, 0x28, 0x00}));
+  // 1100 us (joint 1 at 0), speed 10 (250 us/s), then 1700 us: a 2.4 s
+  // ramp of rig time, long beside any wake-up of a loaded host.
+  ASSERT_TRUE(host.write_all({0x84, 0x00, 0x30, 0x22, 0x87, 0x00, 0x0A, 0x00}));
   ASSERT_TRUE(host.write_all({0x84, 0x00, 0x10, 0x35}));  // 6800 qus
   // The pulse and the rig times that bracket the request's arrival.
   struct Sample {
@@ -198,25 +211,29 @@ TEST(MaestroOnThePty, SetTargetThenGetPositionRampsAtTheSpeedAndTheHumerusMoves)
   auto position = [&] {
     Sample out{-1.0, s.server->now_s(), 0.0};
     EXPECT_TRUE(host.write_all({0x90, 0x00}));
-    const Bytes r = host.read_n(2, 0.5);
+    const Bytes r = host.read_n(2, 5.0);
     out.t_after_s = s.server->now_s();
     if (r.size() == 2) {
       out.position_qus = static_cast<double>(r[0] | (r[1] << 8U));
     }
     return out;
   };
-  sleep_s(0.025);
-  const Sample a = position();
-  sleep_s(0.1);
-  const Sample b = position();
+  // The ramp has begun when the pulse has left 4400 (an event, not a
+  // time: the server takes the commands at its own pace).
+  Sample a = position();
+  for (int i = 0; i < 2000 && !(a.position_qus > 4400.0); ++i) {
+    a = position();
+  }
   ASSERT_GT(a.position_qus, 4400.0);
-  ASSERT_LT(b.position_qus, 6800.0);
-  // 40 quarter-us per 10 ms = 4000 qus/s; the pulse moves in 10 ms steps of
-  // 40, so allow one step either way besides the timing bracket.
+  wait_for_rig_time(*s.server, a.t_after_s + 0.5);
+  const Sample b = position();
+  ASSERT_LT(b.position_qus, 6800.0) << "the ramp ended 2.4 s of rig time after it began";
+  // 10 quarter-us per 10 ms = 1000 qus/s; the pulse moves in 10 ms steps of
+  // 10, so allow two steps either way besides the timing bracket.
   const double moved = b.position_qus - a.position_qus;
-  EXPECT_LE((moved - 80.0) / (b.t_after_s - a.t_before_s), 4000.0);
-  EXPECT_GE((moved + 80.0) / (b.t_before_s - a.t_after_s), 4000.0);
-  wait_for_rig_time(*s.server, s.server->now_s() + 0.6);
+  EXPECT_LE((moved - 20.0) / (b.t_after_s - a.t_before_s), 1000.0);
+  EXPECT_GE((moved + 20.0) / (b.t_before_s - a.t_after_s), 1000.0);
+  wait_for_rig_time(*s.server, b.t_after_s + 2.4);
   EXPECT_EQ(position().position_qus, 6800.0);
   const double turned_deg = s.server->with_rig(
       [&](SimRig& r) { return rad_to_deg(q0.angular_distance_rad(r.model().q_thorax_humerus())); });

@@ -381,11 +381,11 @@ TEST(WebViewEvents, HeartbeatEverySecondWhenNoSampleComes) {
               beats[1]["t_s"].get<double>() - beats[0]["t_s"].get<double>());
   // The beats are due one and two periods after the stream began, which
   // was after t0: never sooner than 2 s. How much later a loaded machine
-  // delivers them is not the server's doing: the upper bound only says
-  // they came about every second, not every few.
+  // delivers them is not the server's doing, so no upper bound on the wall
+  // clock here (read_until's 30 s is a hang guard); the server's own
+  // stamps say the second beat came a period after the first, not sooner.
   EXPECT_GE(waited_s, 2.0 - 0.01);
-  EXPECT_LT(waited_s, 2.0 + 3.0);
-  EXPECT_GT(beats[1]["t_s"].get<double>(), beats[0]["t_s"].get<double>());
+  EXPECT_GE(beats[1]["t_s"].get<double>() - beats[0]["t_s"].get<double>(), 1.0 - 0.01);
   EXPECT_EQ(beats[1]["published"], 0);
 }
 
@@ -526,7 +526,12 @@ TEST(WebViewEvents, ViewerSlotIsFreedWhenThePageCloses) {
 // --- lifecycle ----------------------------------------------------------
 
 TEST(WebViewLifecycle, StopEndsOpenStreamsPromptly) {
-  auto view = start_local();
+  // A heartbeat far away: a stop that waited for the stream's next write
+  // would take a minute; one that wakes the stream takes a scheduler's
+  // wake-up. The bound sits between the two, far from both.
+  WebViewOptions options;
+  options.heartbeat_period_s = 60.0;
+  auto view = start_local(options);
   ASSERT_TRUE(view);
   EventStreamReader reader(view->port());
   ASSERT_TRUE(wait_for([&] { return view->stats().viewers == 1; }, 30.0));
@@ -535,7 +540,7 @@ TEST(WebViewLifecycle, StopEndsOpenStreamsPromptly) {
   view->stop();
   const double stop_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(stop_s, 2.5);
+  EXPECT_LT(stop_s, 30.0);
   reader.read_until(
       1, [](const SseEvent&) { return false; }, 30.0);
   EXPECT_TRUE(reader.ended());

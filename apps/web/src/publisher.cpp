@@ -12,8 +12,12 @@ double wall_s() {
 
 }  // namespace
 
-WebPublisher::WebPublisher(WebView* view, double max_hz)
-    : view_(view), min_period_s_(1.0 / max_hz) {}
+WebPublisher::WebPublisher(WebView* view, double max_hz, const Clock* clock)
+    : view_(view), min_period_s_(1.0 / max_hz), clock_(clock) {}
+
+double WebPublisher::now_s() const {
+  return clock_ != nullptr ? clock_->now_s() : wall_s();
+}
 
 void WebPublisher::send(nlohmann::json sample, double now_s) {
   view_->publish(sample);
@@ -25,7 +29,7 @@ void WebPublisher::offer(nlohmann::json sample) {
   if (view_ == nullptr) {
     return;
   }
-  const double now = wall_s();
+  const double now = now_s();
   if (now - last_sent_wall_s_ >= min_period_s_) {
     pending_.reset();
     send(std::move(sample), now);
@@ -38,7 +42,7 @@ void WebPublisher::idle(bool stale) {
   if (view_ == nullptr) {
     return;
   }
-  const double now = wall_s();
+  const double now = now_s();
   if (pending_ && now - last_sent_wall_s_ >= min_period_s_) {
     nlohmann::json s = std::move(*pending_);
     pending_.reset();
@@ -56,7 +60,7 @@ void WebPublisher::flush() {
   }
   nlohmann::json s = std::move(*pending_);
   pending_.reset();
-  send(std::move(s), wall_s());
+  send(std::move(s), now_s());
 }
 
 }  // namespace swingspin::web

@@ -6,6 +6,9 @@
 // its sensor is stale, idle() sends the last sample again, marked stale
 // ("stale": true), twice a second.
 //
+// Time is a Clock's (core/seams.hpp): the wall clock by default, a test's
+// own clock when given, so that pacing is checked without sleeping.
+//
 // Threading: one producer thread (setup and reporting code: it allocates,
 // and WebView::publish locks); never the control tick.
 #pragma once
@@ -14,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "swingspin/core/seams.hpp"
 #include "swingspin/web/web_view.hpp"
 
 namespace swingspin::web {
@@ -21,7 +25,8 @@ namespace swingspin::web {
 class WebPublisher {
  public:
   /// `view` may be null: then every call does nothing (active() is false).
-  explicit WebPublisher(WebView* view, double max_hz = 60.0);
+  /// `clock` (null: a monotonic wall clock) must outlive the publisher.
+  explicit WebPublisher(WebView* view, double max_hz = 60.0, const Clock* clock = nullptr);
 
   /// Offers a sample; sent now when the last one sent is 1/max_hz old,
   /// else kept as the pending one (replacing an older pending one).
@@ -35,9 +40,11 @@ class WebPublisher {
 
  private:
   void send(nlohmann::json sample, double now_s);
+  [[nodiscard]] double now_s() const;
 
   WebView* view_;
   double min_period_s_;
+  const Clock* clock_;
   double last_sent_wall_s_ = -1e300;
   std::optional<nlohmann::json> pending_;
   std::optional<nlohmann::json> last_;
