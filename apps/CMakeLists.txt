@@ -7,4 +7,5 @@ add_subdirectory(readout)   # swingspin::readout_io: calibration files, recordin
 add_subdirectory(json)      # swingspin::json: the JSON encoder of the core's types
 add_subdirectory(web)       # swingspin::web: the browser view (server and page)
 add_subdirectory(rig)       # swingspin::rig: sessions, sample sources, loop, calibration
+add_subdirectory(mqtt)      # swingspin::mqtt: stations on an MQTT broker
 add_subdirectory(swingspin) # the command line: swingspin::frames_cli, swingspin::cli, swingspin

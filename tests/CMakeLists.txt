@@ -45,6 +45,7 @@ add_subdirectory(sim_wire)        # the simulated devices on pseudo-terminals
 add_subdirectory(firmware)        # the firmware bridge in the loop (simavr)
 add_subdirectory(readout)
 add_subdirectory(web)
+add_subdirectory(mqtt)        # stations on a real mosquitto broker
 add_subdirectory(integration)
 add_subdirectory(file_formats)
 add_subdirectory(fuzz)

@@ -17,6 +17,7 @@ add_library(swingspin_cli STATIC
   devices_cmd.cpp
   drive_cmd.cpp
   jog_cmd.cpp
+  mqtt_options.cpp
   readout_cmd.cpp
   readout_loop.cpp
   readout_view.cpp
@@ -28,7 +29,7 @@ add_library(swingspin_cli STATIC
 add_library(swingspin::cli ALIAS swingspin_cli)
 target_include_directories(swingspin_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swingspin_cli PUBLIC
-  swingspin::rig swingspin::web swingspin::json CLI11::CLI11 nlohmann_json::nlohmann_json)
+  swingspin::rig swingspin::web swingspin::mqtt swingspin::json CLI11::CLI11 nlohmann_json::nlohmann_json)
 swingspin_target_defaults(swingspin_cli)
 
 add_executable(swingspin main.cpp)

@@ -11,6 +11,7 @@
 
 #include "readout_loop.hpp"
 #include "source_cli.hpp"
+#include "swingspin/mqtt/station_sink.hpp"
 #include "swingspin/readout_io/calibration_file.hpp"
 #include "swingspin/readout_io/recording.hpp"
 #include "swingspin/rig/readout.hpp"
@@ -52,6 +53,7 @@ CLI::App* add_readout_command(CLI::App& app, ReadoutOptions& o) {
                   "Stop after this many seconds of sensor time (0: at Ctrl-C)")
       ->check(CLI::Range(0.0, 1e7));
   add_web_options(sub, o.web);
+  add_mqtt_options(sub, o.mqtt);
   sub->footer(
       "Angles in degrees, ISB (Wu et al. 2005), right arm: plane of elevation 0 = abduction, 90 = "
       "forward flexion; elevation positive raised; axial rotation positive internal. "
@@ -112,6 +114,19 @@ int run_readout(const ReadoutOptions& options) {
   for (const std::string& w : setup.warnings) {
     std::fprintf(stderr, "swingspin %s: warning: %s\n", kCmd, w.c_str());
   }
+  // The station after the sensor: its retained status says what it reads.
+  auto station = start_station(options.mqtt, {{"command", kCmd},
+                                              {"rig", rig_path},
+                                              {"source", src.description()},
+                                              {"calibration", setup.calibration_text},
+                                              {"rate_hz", src.nominal_rate_hz()}});
+  if (!station) {
+    return fail(kCmd, station.error().message, is_usage_error(station.error()) ? 2 : 1);
+  }
+  std::optional<mqtt::StationSink> station_sink;
+  if (*station != nullptr && !(*station)->warning().empty()) {
+    std::fprintf(stderr, "swingspin %s: warning: %s\n", kCmd, (*station)->warning().c_str());
+  }
 
   std::optional<readout_io::RecordingWriter> recorder;
   if (!options.record_path.empty()) {
@@ -143,6 +158,11 @@ int run_readout(const ReadoutOptions& options) {
     config.web_url = (*view)->url();
     std::fprintf(stderr, "swingspin %s: the browser view is at %s\n", kCmd, config.web_url.c_str());
   }
+  if (*station != nullptr) {
+    config.extra_sinks.push_back(&station_sink.emplace(**station, src));
+    std::fprintf(stderr, "swingspin %s: publishing as station %s on %s\n", kCmd,
+                 options.mqtt.station.c_str(), options.mqtt.url.c_str());
+  }
   install_readout_signals();
   if (!config.tty && !config.json) {
     std::printf("swingspin readout | %s\n%s\n", src.description().c_str(),
@@ -151,6 +171,19 @@ int run_readout(const ReadoutOptions& options) {
   }
   auto result = run_display_loop(src, setup.pipeline, config, stdout);
   publisher.flush();
+  if (*station != nullptr) {
+    mqtt::Station& st = **station;
+    st.drain(5.0);
+    const mqtt::StationStats s = st.stats();
+    std::fprintf(stderr,
+                 "swingspin %s: station %s: %llu samples published, %llu dropped, %llu under "
+                 "the rate cap, %llu events acknowledged%s%s\n",
+                 kCmd, st.station().c_str(), static_cast<unsigned long long>(s.samples_sent),
+                 static_cast<unsigned long long>(s.samples_dropped),
+                 static_cast<unsigned long long>(s.samples_skipped),
+                 static_cast<unsigned long long>(s.events_sent),
+                 st.last_error().empty() ? "" : "; ", st.last_error().c_str());
+  }
   if (recorder) {
     if (Status st = recorder->close(); !st && result) {
       return fail(kCmd, st.error().message, 1);

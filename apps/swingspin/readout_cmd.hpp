@@ -8,6 +8,7 @@
 
 #include <string>
 
+#include "mqtt_options.hpp"
 #include "swingspin/rig/source_options.hpp"
 #include "web_options.hpp"
 
@@ -26,6 +27,7 @@ struct ReadoutOptions {
   double rate_hz = 30.0;    ///< terminal refresh, 20..100
   double duration_s = 0.0;  ///< of sensor time; 0: until Ctrl-C
   WebOptions web;           ///< --web: the browser view
+  MqttOptions mqtt;         ///< --mqtt: a station on a broker
 };
 
 struct ReplayOptions {

@@ -293,6 +293,7 @@ Result<DisplayResult> run_display_loop(rig::SampleSource& source, ReadoutPipelin
   if (config.web != nullptr) {
     sinks.push_back(&web.emplace(*config.web, source));
   }
+  sinks.insert(sinks.end(), config.extra_sinks.begin(), config.extra_sinks.end());
   rig::LoopOptions options;
   options.duration_s = config.duration_s;
   options.stop_requested = [] { return readout_stop_requested(); };

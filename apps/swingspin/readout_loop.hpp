@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "swingspin/core/readout.hpp"
 #include "swingspin/readout_io/recording.hpp"
@@ -40,6 +41,8 @@ struct LoopConfig {
   /// the JSON lines.
   web::WebPublisher* web = nullptr;
   std::string web_url;  ///< shown in the terminal frame
+  /// More sinks after the command line's own (an MQTT station).
+  std::vector<rig::SampleSink*> extra_sinks;
 };
 
 struct DisplayResult : rig::LoopResult {

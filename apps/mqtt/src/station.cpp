@@ -1,0 +1,360 @@
+#include "swingspin/mqtt/station.hpp"
+
+#include <mosquitto.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <ctime>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <thread>
+#include <utility>
+
+namespace swingspin::mqtt {
+
+std::string utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t secs = std::chrono::system_clock::to_time_t(now);
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()) % 1000;
+  std::tm tm{};
+  gmtime_r(&secs, &tm);
+  char buf[40];
+  const std::size_t n = std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  char out[48];
+  std::snprintf(out, sizeof out, "%.*s.%03dZ", static_cast<int>(n), buf,
+                static_cast<int>(ms.count()));
+  return out;
+}
+
+namespace {
+
+struct Message {
+  std::string topic;
+  std::string payload;
+  int qos = 0;
+  bool retain = false;
+};
+
+void init_library_once() {
+  static std::once_flag once;
+  std::call_once(once, [] { mosquitto_lib_init(); });
+}
+
+/// A CONNACK or PUBACK reason code for a person.
+std::string reason(int rc) {
+  return std::string(mosquitto_reason_string(rc)) + " (MQTT reason " + std::to_string(rc) + ")";
+}
+
+}  // namespace
+
+struct Station::Impl {
+  StationOptions o;
+  mosquitto* m = nullptr;
+  std::string status_topic;
+  std::string sample_topic;
+  std::string event_topic;
+
+  mutable std::mutex mu;
+  std::condition_variable cv;
+  std::deque<Message> samples;
+  std::deque<Message> events;
+  std::size_t in_flight = 0;
+  std::map<int, std::string> acknowledged;  ///< QoS 1 mid -> topic, until PUBACK
+  std::optional<int> refused_rc;            ///< a CONNACK that refused us
+  std::optional<double> last_sample_t_s;
+  StationStats stats;
+  std::string last_error;
+  std::string warning;
+  bool stopping = false;
+  std::thread sender;
+
+  ~Impl() {
+    if (m != nullptr) {
+      mosquitto_destroy(m);
+    }
+  }
+
+  // --- libmosquitto's thread ---------------------------------------------
+  static void on_connect(mosquitto* /*m*/, void* obj, int rc, int /*flags*/,
+                         const mosquitto_property* /*props*/) {
+    auto* self = static_cast<Impl*>(obj);
+    const std::lock_guard lock(self->mu);
+    if (rc == 0) {
+      self->stats.connected = true;
+      ++self->stats.connects;
+      self->last_error.clear();
+      self->publish_locked(self->status_message("online"));
+    } else {
+      self->refused_rc = rc;
+      self->last_error = "the broker at " + self->o.broker.url() + " refused station " +
+                         self->o.station + ": " + reason(rc);
+    }
+    self->cv.notify_all();
+  }
+  static void on_disconnect(mosquitto* /*m*/, void* obj, int rc,
+                            const mosquitto_property* /*props*/) {
+    auto* self = static_cast<Impl*>(obj);
+    const std::lock_guard lock(self->mu);
+    self->stats.connected = false;
+    self->in_flight = 0;
+    if (rc != 0 && !self->stopping && !self->refused_rc) {
+      self->last_error = "lost the broker at " + self->o.broker.url() +
+                         "; retrying (samples meanwhile are dropped and counted)";
+    }
+    self->cv.notify_all();
+  }
+  static void on_publish(mosquitto* /*m*/, void* obj, int mid, int rc,
+                         const mosquitto_property* /*props*/) {
+    auto* self = static_cast<Impl*>(obj);
+    const std::lock_guard lock(self->mu);
+    if (self->in_flight > 0) {
+      --self->in_flight;
+    }
+    const auto it = self->acknowledged.find(mid);
+    if (it != self->acknowledged.end()) {
+      if (rc >= 128) {
+        self->last_error = "the broker at " + self->o.broker.url() + " refused station " +
+                           self->o.station + "'s message on " + it->second + ": " + reason(rc) +
+                           " (the broker's ACL must let this user write swingspin/" +
+                           self->o.station + "/#)";
+      } else if (it->second == self->event_topic) {
+        ++self->stats.events_sent;
+      }
+      self->acknowledged.erase(it);
+    }
+    self->cv.notify_all();
+  }
+
+  // --- under mu ------------------------------------------------------------
+  [[nodiscard]] Message status_message(const char* state) const {
+    nlohmann::json j = o.info;
+    j["schema"] = 2;
+    j["station"] = o.station;
+    j["state"] = state;
+    j["utc"] = utc_now();
+    return Message{status_topic, j.dump(), 1, true};
+  }
+  /// Hands one message to the client library. True when it took it.
+  bool publish_locked(const Message& msg) {
+    int mid = 0;
+    const int rc =
+        mosquitto_publish_v5(m, &mid, msg.topic.c_str(), static_cast<int>(msg.payload.size()),
+                             msg.payload.data(), msg.qos, msg.retain, nullptr);
+    if (rc != MOSQ_ERR_SUCCESS) {
+      return false;
+    }
+    ++in_flight;
+    if (msg.qos > 0) {
+      acknowledged[mid] = msg.topic;
+    }
+    return true;
+  }
+
+  // --- the sender thread -----------------------------------------------------
+  void run() {
+    std::unique_lock lock(mu);
+    for (;;) {
+      cv.wait(lock, [&] {
+        const bool work = !samples.empty() || (stats.connected && !events.empty());
+        return stopping || (work && (in_flight < kMaxInFlight || !stats.connected));
+      });
+      if (stopping && (samples.empty() || !stats.connected) &&
+          (events.empty() || !stats.connected)) {
+        return;
+      }
+      if (!stats.connected) {
+        // The broker is away: samples are not kept (the newest is what a
+        // viewer wants); events wait for the connection.
+        stats.samples_dropped += samples.size();
+        samples.clear();
+        continue;
+      }
+      if (in_flight >= kMaxInFlight) {
+        continue;
+      }
+      std::deque<Message>& from = !events.empty() ? events : samples;
+      const bool is_sample = &from == &samples;
+      Message msg = std::move(from.front());
+      from.pop_front();
+      if (publish_locked(msg)) {
+        if (is_sample) {
+          ++stats.samples_sent;
+        }
+      } else if (is_sample) {
+        ++stats.samples_dropped;
+      } else {
+        events.push_front(std::move(msg));  // the connection went: try again later
+        cv.wait_for(lock, std::chrono::milliseconds(100));
+      }
+      cv.notify_all();
+    }
+  }
+};
+
+Station::Station(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options) {
+  if (Status st = check_station_name(options.station); !st) {
+    return st.error();
+  }
+  init_library_once();
+  auto impl = std::make_unique<Impl>();
+  Impl& s = *impl;
+  s.o = options;
+  s.status_topic = station_topic(options.station, "status");
+  s.sample_topic = station_topic(options.station, "sample");
+  s.event_topic = station_topic(options.station, "event");
+  const std::string url = options.broker.url();
+  const std::string client_id = "swingspin-" + options.station + "-" + std::to_string(getpid());
+  s.m = mosquitto_new(client_id.c_str(), true, &s);
+  if (s.m == nullptr) {
+    return Error{ErrorCode::io, "MQTT: cannot make a client for " + url};
+  }
+  mosquitto_int_option(s.m, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V5);
+  if (options.credentials) {
+    mosquitto_username_pw_set(s.m, options.credentials->username.c_str(),
+                              options.credentials->password.c_str());
+  }
+  if (options.broker.tls) {
+    const char* ca = options.ca_file.empty() ? nullptr : options.ca_file.c_str();
+    const char* ca_dir = options.ca_file.empty() ? "/etc/ssl/certs" : nullptr;
+    if (const int rc = mosquitto_tls_set(s.m, ca, ca_dir, nullptr, nullptr, nullptr);
+        rc != MOSQ_ERR_SUCCESS) {
+      return Error{ErrorCode::device_config,
+                   "--mqtt-ca " + options.ca_file + ": " + mosquitto_strerror(rc)};
+    }
+  }
+  const Message will = s.status_message("offline");
+  mosquitto_will_set_v5(s.m, will.topic.c_str(), static_cast<int>(will.payload.size()),
+                        will.payload.data(), 1, true, nullptr);
+  mosquitto_reconnect_delay_set(s.m, 1, 30, true);
+  mosquitto_connect_v5_callback_set(s.m, &Impl::on_connect);
+  mosquitto_disconnect_v5_callback_set(s.m, &Impl::on_disconnect);
+  mosquitto_publish_v5_callback_set(s.m, &Impl::on_publish);
+  if (const int rc = mosquitto_loop_start(s.m); rc != MOSQ_ERR_SUCCESS) {
+    return Error{ErrorCode::io,
+                 "MQTT: cannot start the client's thread: " + std::string(mosquitto_strerror(rc))};
+  }
+  const int rc = mosquitto_connect_async(s.m, options.broker.host.c_str(), options.broker.port,
+                                         options.keepalive_s);
+  {
+    std::unique_lock lock(s.mu);
+    if (rc == MOSQ_ERR_SUCCESS) {
+      s.cv.wait_for(lock, std::chrono::duration<double>(options.connect_wait_s),
+                    [&] { return s.stats.connected || s.refused_rc.has_value(); });
+    }
+    if (s.refused_rc) {
+      const std::string message = s.last_error;
+      lock.unlock();
+      mosquitto_disconnect(s.m);
+      mosquitto_loop_stop(s.m, true);
+      const bool login =
+          *s.refused_rc == 134 || *s.refused_rc == 135 || *s.refused_rc == 4 || *s.refused_rc == 5;
+      return Error{ErrorCode::device_config,
+                   message + (login ? " (check the user name and password in --mqtt-credentials "
+                                      "FILE or SWINGSPIN_MQTT_USERNAME/SWINGSPIN_MQTT_PASSWORD)"
+                                    : "")};
+    }
+    if (!s.stats.connected) {
+      s.warning = "no answer from the broker at " + url +
+                  (rc == MOSQ_ERR_SUCCESS ? std::string()
+                                          : " (" + std::string(mosquitto_strerror(rc)) + ")") +
+                  "; station " + options.station + " works locally and keeps trying to connect";
+      if (rc != MOSQ_ERR_SUCCESS) {
+        // The first attempt failed at once (nothing listening): the
+        // client's thread retries with its backoff.
+        mosquitto_reconnect_async(s.m);
+      }
+    }
+  }
+  s.sender = std::thread([&s] { s.run(); });
+  return std::unique_ptr<Station>(new Station(std::move(impl)));
+}
+
+Station::~Station() {
+  Impl& s = *impl_;
+  {
+    std::unique_lock lock(s.mu);
+    if (s.stats.connected) {
+      // Said before going: the retained status becomes offline at once,
+      // not only when the will fires.
+      s.events.push_back(s.status_message("offline"));
+      s.cv.notify_all();
+      s.cv.wait_for(lock, std::chrono::seconds(2), [&] {
+        return !s.stats.connected || (s.events.empty() && s.acknowledged.empty());
+      });
+    }
+    s.stopping = true;
+    s.cv.notify_all();
+  }
+  if (s.sender.joinable()) {
+    s.sender.join();
+  }
+  mosquitto_disconnect_v5(s.m, 0, nullptr);
+  mosquitto_loop_stop(s.m, false);
+}
+
+void Station::publish_sample(nlohmann::json sample, double t_s) {
+  Impl& s = *impl_;
+  sample["utc"] = utc_now();
+  std::string payload = sample.dump();
+  const std::lock_guard lock(s.mu);
+  ++s.stats.samples_offered;
+  if (s.o.max_rate_hz > 0.0 && s.last_sample_t_s &&
+      t_s - *s.last_sample_t_s < 1.0 / s.o.max_rate_hz) {
+    ++s.stats.samples_skipped;
+    return;
+  }
+  s.last_sample_t_s = t_s;
+  if (s.samples.size() >= s.o.queue_capacity) {
+    s.samples.pop_front();
+    ++s.stats.samples_dropped;
+  }
+  s.samples.push_back(Message{s.sample_topic, std::move(payload), 0, false});
+  s.cv.notify_all();
+}
+
+void Station::publish_event(nlohmann::json event) {
+  Impl& s = *impl_;
+  event["station"] = s.o.station;
+  event["utc"] = utc_now();
+  std::string payload = event.dump();
+  const std::lock_guard lock(s.mu);
+  if (s.events.size() >= s.o.queue_capacity) {
+    s.events.pop_front();
+  }
+  s.events.push_back(Message{s.event_topic, std::move(payload), 1, false});
+  s.cv.notify_all();
+}
+
+bool Station::drain(double timeout_s) {
+  Impl& s = *impl_;
+  std::unique_lock lock(s.mu);
+  return s.cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] {
+    return s.samples.empty() && s.events.empty() && s.acknowledged.empty() &&
+           (s.in_flight == 0 || !s.stats.connected);
+  });
+}
+
+StationStats Station::stats() const {
+  const std::lock_guard lock(impl_->mu);
+  return impl_->stats;
+}
+
+std::string Station::last_error() const {
+  const std::lock_guard lock(impl_->mu);
+  return impl_->last_error;
+}
+
+const std::string& Station::warning() const noexcept {
+  return impl_->warning;
+}
+
+const std::string& Station::station() const noexcept {
+  return impl_->o.station;
+}
+
+}  // namespace swingspin::mqtt

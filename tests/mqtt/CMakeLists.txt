@@ -1,0 +1,17 @@
+# Stations on an MQTT broker (apps/mqtt): the URL, credentials and names
+# (mqtt_unit_tests), and a station against a real mosquitto started by the
+# test on a free loopback port with passwords and an ACL, read by
+# mosquitto_sub (mqtt_broker_tests). Debian's mosquitto and
+# mosquitto-clients (tools/setup); without them the broker tests fail and
+# the log says so: they never skip.
+swingspin_gtest(mqtt_unit_tests broker_url_test.cpp)
+target_link_libraries(mqtt_unit_tests PRIVATE swingspin::mqtt)
+
+swingspin_gtest(mqtt_broker_tests station_test.cpp)
+target_link_libraries(mqtt_broker_tests PRIVATE swingspin::mqtt)
+
+# The command line: `readout --mqtt` read by mosquitto_sub, against its own
+# --json lines; the last will on kill -9.
+add_test(NAME mqtt_readout_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_readout_e2e.sh $<TARGET_FILE:swingspin>)
+set_tests_properties(mqtt_readout_e2e PROPERTIES TIMEOUT 300)

@@ -1,0 +1,156 @@
+#!/usr/bin/env bash
+# End to end: `swingspin readout --mqtt` against a real mosquitto (started
+# here on a free loopback port, passwords and an ACL), read by Debian's
+# mosquitto_sub as the independent client.
+#  - every sample published equals the readout's own --json line (the one
+#    encoder), with "utc" added;
+#  - the retained status says online, and the broker's last will says
+#    offline when the station is killed with SIGKILL;
+#  - a wrong password and a bad URL are refused with a clear error.
+#
+#   bash tests/mqtt/mqtt_readout_e2e.sh /path/to/swingspin
+#
+# Synchronised on output (the subscriber's SUBACK, a message seen), never
+# on sleeps; every wait has a 60 s hang guard.
+set -uo pipefail
+
+prog=mqtt_readout_e2e
+(($# == 1)) || {
+  printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
+  exit 2
+}
+bin=$1
+for tool in mosquitto mosquitto_sub mosquitto_passwd jq python3; do
+  command -v "$tool" > /dev/null || {
+    printf '%s: %s is needed (tools/setup installs mosquitto, mosquitto-clients, jq)\n' \
+      "$prog" "$tool" >&2
+    exit 1
+  }
+done
+
+tmp=$(mktemp -d)
+# Started as root, mosquitto drops to its own user, which must read its files.
+chmod 755 "$tmp"
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do
+    kill -KILL "$p" 2> /dev/null
+    wait "$p" 2> /dev/null
+  done
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+trap 'exit 1' TERM INT
+
+passed=0
+failed=0
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+    printf 'ok   %s\n' "$name"
+  else
+    failed=$((failed + 1))
+    printf 'FAIL %s\n' "$name"
+  fi
+}
+# until CMD holds, at most 60 s.
+until_true() {
+  local i
+  for ((i = 0; i < 12000; ++i)); do
+    "$@" && return 0
+    sleep 0.005
+  done
+  return 1
+}
+
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+mosquitto_passwd -b -c "$tmp/passwords" lab1 secret1
+mosquitto_passwd -b "$tmp/passwords" viewer viewpw
+printf 'user lab1\ntopic readwrite swingspin/lab1/#\nuser viewer\ntopic read swingspin/#\n' > "$tmp/acl"
+cat > "$tmp/mosquitto.conf" << CONF
+listener $port 127.0.0.1
+allow_anonymous false
+password_file $tmp/passwords
+acl_file $tmp/acl
+persistence false
+CONF
+mosquitto -c "$tmp/mosquitto.conf" > "$tmp/broker.log" 2>&1 &
+pids+=($!)
+accepts() { (exec 3<> "/dev/tcp/127.0.0.1/$port") 2> /dev/null; }
+until_true accepts || {
+  printf '%s: the broker did not start:\n' "$prog" >&2
+  cat "$tmp/broker.log" >&2
+  exit 1
+}
+url=mqtt://127.0.0.1:$port
+printf 'lab1\nsecret1\n' > "$tmp/lab1.cred"
+printf 'lab1\nwrong\n' > "$tmp/wrong.cred"
+
+# subscribe NAME TOPIC: mosquitto_sub in the background, -v lines in
+# $tmp/NAME.out; returns once the broker acknowledged the subscription.
+subscribe() {
+  stdbuf -oL mosquitto_sub -h 127.0.0.1 -p "$port" -u viewer -P viewpw -V 5 -q 1 -t "$2" -v -d \
+    > "$tmp/$1.out" 2>&1 &
+  pids+=($!)
+  until_true grep -q 'received SUBACK' "$tmp/$1.out"
+}
+# Lines of messages (not the -d debug lines) on TOPIC in NAME.out.
+messages() { grep "^$2 " "$tmp/$1.out" | cut -d' ' -f2-; }
+count_at_least() { (($(messages "$1" "$2" | wc -l) >= $3)); }
+
+# --- samples: the same as the --json lines -----------------------------------------
+subscribe samples swingspin/lab1/sample
+"$bin" readout --json --duration 1.5 --mqtt "$url" --station lab1 \
+  --mqtt-credentials "$tmp/lab1.cred" > "$tmp/lines.json" 2> "$tmp/readout.err"
+status=$?
+check "readout --mqtt exits 0" test "$status" -eq 0
+n=$(wc -l < "$tmp/lines.json")
+check "readout wrote samples ($n lines)" test "$n" -gt 50
+check "the summary counts what was published" \
+  grep -q "station lab1: $n samples published, 0 dropped" "$tmp/readout.err"
+until_true count_at_least samples swingspin/lab1/sample "$n"
+messages samples swingspin/lab1/sample | jq -c 'del(.utc)' > "$tmp/published.json"
+jq -c . "$tmp/lines.json" > "$tmp/lines.norm.json"
+check "every published sample equals its --json line" cmp -s "$tmp/published.json" "$tmp/lines.norm.json"
+check "each published sample carries a UTC time" \
+  bash -c "messages() { grep '^swingspin/lab1/sample ' '$tmp/samples.out' | cut -d' ' -f2-; }; \
+           messages | jq -e 'select((.utc | test(\"^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9:.]{12}Z\$\")) | not)' \
+           | grep -q . && exit 1 || exit 0"
+
+# --- status retained, and the last will on SIGKILL -------------------------------
+subscribe status swingspin/lab1/status
+"$bin" readout --json --mqtt "$url" --station lab1 --mqtt-credentials "$tmp/lab1.cred" \
+  > /dev/null 2> "$tmp/running.err" &
+station_pid=$!
+pids+=("$station_pid")
+online() { messages status swingspin/lab1/status | jq -e 'select(.state == "online")' > /dev/null; }
+offline() { messages status swingspin/lab1/status | tail -n 1 | jq -e '.state == "offline"' > /dev/null; }
+check "the status says online, with the source" until_true online
+check "the status names the command and the rig" \
+  bash -c "grep '^swingspin/lab1/status ' '$tmp/status.out' | cut -d' ' -f2- | tail -n 1 | \
+           jq -e '.command == \"readout\" and (.rig | endswith(\".toml\")) and (.source | length > 0)' > /dev/null"
+kill -KILL "$station_pid"
+wait "$station_pid" 2> /dev/null
+check "the last will says offline after kill -9" until_true offline
+retained=$(mosquitto_sub -h 127.0.0.1 -p "$port" -u viewer -P viewpw -t swingspin/lab1/status -C 1 -W 30)
+check "the retained status is offline" test "$(jq -r .state <<< "$retained")" = offline
+
+# --- refusals ------------------------------------------------------------------------
+"$bin" readout --json --duration 0.2 --mqtt "$url" --station lab1 \
+  --mqtt-credentials "$tmp/wrong.cred" > /dev/null 2> "$tmp/wrong.err"
+status=$?
+check "a wrong password exits 1" test "$status" -eq 1
+check "a wrong password says what to check" grep -q "refused station lab1.*password" "$tmp/wrong.err"
+"$bin" readout --json --duration 0.2 --mqtt "tcp://127.0.0.1:$port" --station lab1 \
+  > /dev/null 2> "$tmp/url.err"
+status=$?
+check "a bad URL is a usage error (exit 2)" test "$status" -eq 2
+check "a bad URL names the option" grep -q -- "--mqtt tcp://" "$tmp/url.err"
+"$bin" readout --json --duration 0.2 --mqtt "$url" > /dev/null 2> "$tmp/nostation.err"
+status=$?
+check "--mqtt without --station is a usage error" test "$status" -eq 2
+
+printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
+((failed == 0))
