@@ -184,3 +184,23 @@ TEST(Station, ReconnectsByItselfAfterTheBrokerRestartsAndCountsWhatItDropped) {
 
 }  // namespace
 }  // namespace swingspin::mqtt
+
+namespace swingspin::mqtt {
+namespace {
+
+TEST(Station, EndsWhileTheBrokerIsAwayWithoutWaitingForItsBackoff) {
+  MosquittoBroker broker;  // never started: the station is in its backoff
+  StationOptions o = options_for(broker);
+  o.connect_wait_s = 0.1;
+  auto station = Station::connect(o);
+  ASSERT_TRUE(station) << station.error().message;
+  (*station)->publish_event({{"event", "estop"}});  // waits for a connection that never comes
+  const auto t0 = std::chrono::steady_clock::now();
+  station->reset();
+  // A hang guard, not a timing window: a destructor that waited out the
+  // reconnection backoff (up to 30 s) or the queued event would show here.
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20));
+}
+
+}  // namespace
+}  // namespace swingspin::mqtt
