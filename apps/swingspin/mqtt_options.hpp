@@ -13,6 +13,7 @@
 
 #include "swingspin/core/result.hpp"
 #include "swingspin/mqtt/station.hpp"
+#include "swingspin/rig/source.hpp"
 
 namespace CLI {
 class App;
@@ -26,10 +27,14 @@ struct MqttOptions {
   std::string credentials_file;
   std::string ca_file;
   double rate_hz = 0.0;
+  std::string from;  ///< --from STATION: read that station's samples
 };
 
 /// Registers the options on `sub`.
 void add_mqtt_options(CLI::App* sub, MqttOptions& options);
+
+/// The remote station's samples (--from), as a sample source.
+Result<std::unique_ptr<rig::SampleSource>> open_remote(const MqttOptions& options);
 
 /// The station, connected when options.url is given (else a null pointer);
 /// `info` goes into its retained status. Errors name the option to change.

@@ -105,7 +105,16 @@ int run_readout(const ReadoutOptions& options) {
   if (!view) {
     return fail(kCmd, view.error().message, 1);
   }
-  auto source = open_source(*rig, source_options);
+  if (!options.mqtt.from.empty() && options.source.sim_options_given) {
+    return fail(kCmd, "--from reads another station's sensor: no simulated rig's options", 2);
+  }
+  if (!options.mqtt.from.empty() &&
+      (!source_options.port.empty() || source_options.hid || !source_options.bridge_port.empty())) {
+    return fail(kCmd, "--from reads another station's sensor: give it or a local sensor, not both",
+                2);
+  }
+  auto source =
+      options.mqtt.from.empty() ? open_source(*rig, source_options) : open_remote(options.mqtt);
   if (!source) {
     return fail(kCmd, source.error().message, is_usage_error(source.error()) ? 2 : 1);
   }
@@ -115,11 +124,14 @@ int run_readout(const ReadoutOptions& options) {
     std::fprintf(stderr, "swingspin %s: warning: %s\n", kCmd, w.c_str());
   }
   // The station after the sensor: its retained status says what it reads.
-  auto station = start_station(options.mqtt, {{"command", kCmd},
-                                              {"rig", rig_path},
-                                              {"source", src.description()},
-                                              {"calibration", setup.calibration_text},
-                                              {"rate_hz", src.nominal_rate_hz()}});
+  auto station = start_station(
+      options.mqtt, {{"command", kCmd},
+                     {"rig", rig_path},
+                     {"source", src.description()},
+                     {"calibration", setup.calibration_text},
+                     {"rate_hz", src.nominal_rate_hz()},
+                     {"up_world", {src.up_world().x(), src.up_world().y(), src.up_world().z()}},
+                     {"thorax_sensor", src.has_thorax_sensor()}});
   if (!station) {
     return fail(kCmd, station.error().message, is_usage_error(station.error()) ? 2 : 1);
   }

@@ -80,6 +80,7 @@ swingspin_fuzz_target(recording recording_fuzz.cpp LIBS swingspin::readout_io)
 swingspin_fuzz_target(calibration_file calibration_file_fuzz.cpp LIBS swingspin::readout_io)
 swingspin_fuzz_target(frames_json frames_json_fuzz.cpp LIBS swingspin::frames_cli
   SEEDS ${PROJECT_SOURCE_DIR}/examples)
+swingspin_fuzz_target(mqtt_message mqtt_message_fuzz.cpp LIBS swingspin::mqtt)
 swingspin_fuzz_target(planner_controller planner_controller_fuzz.cpp
   LIBS swingspin::core swingspin::rigfile)
 

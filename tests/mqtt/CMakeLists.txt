@@ -4,7 +4,7 @@
 # mosquitto_sub (mqtt_broker_tests). Debian's mosquitto and
 # mosquitto-clients (tools/setup); without them the broker tests fail and
 # the log says so: they never skip.
-swingspin_gtest(mqtt_unit_tests broker_url_test.cpp)
+swingspin_gtest(mqtt_unit_tests broker_url_test.cpp remote_message_test.cpp)
 target_link_libraries(mqtt_unit_tests PRIVATE swingspin::mqtt)
 
 swingspin_gtest(mqtt_broker_tests station_test.cpp)

@@ -122,7 +122,7 @@ check "each published sample carries a UTC time" \
 # --- status retained, and the last will on SIGKILL -------------------------------
 subscribe status swingspin/lab1/status
 "$bin" readout --json --mqtt "$url" --station lab1 --mqtt-credentials "$tmp/lab1.cred" \
-  > /dev/null 2> "$tmp/running.err" &
+  > "$tmp/station.json" 2> "$tmp/running.err" &
 station_pid=$!
 pids+=("$station_pid")
 online() { messages status swingspin/lab1/status | jq -e 'select(.state == "online")' > /dev/null; }
@@ -131,6 +131,45 @@ check "the status says online, with the source" until_true online
 check "the status names the command and the rig" \
   bash -c "grep '^swingspin/lab1/status ' '$tmp/status.out' | cut -d' ' -f2- | tail -n 1 | \
            jq -e '.command == \"readout\" and (.rig | endswith(\".toml\")) and (.source | length > 0)' > /dev/null"
+
+# --- another machine reads the station: readout --from ----------------------------
+printf 'viewer\nviewpw\n' > "$tmp/viewer.cred"
+"$bin" readout --json --duration 1 --mqtt "$url" --from lab1 \
+  --mqtt-credentials "$tmp/viewer.cred" > "$tmp/reader.json" 2> "$tmp/reader.err"
+status=$?
+check "readout --from exits 0" test "$status" -eq 0
+m=$(wc -l < "$tmp/reader.json")
+check "readout --from read samples ($m)" test "$m" -gt 50
+# The reader's readout of each sample equals the station's own readout of
+# it (the same rig file and the same nominal mounting, the station's world).
+compare_readouts() {
+  python3 - "$tmp/station.json" "$tmp/reader.json" << 'PY'
+import json, sys
+station = {}
+for line in open(sys.argv[1]):
+    j = json.loads(line)
+    station[j["t_s"]] = j
+matched = 0
+for line in open(sys.argv[2]):
+    r = json.loads(line)
+    s = station.get(r["t_s"])
+    if s is None:
+        continue
+    matched += 1
+    for k in ("plane_deg", "elevation_deg", "axial_deg"):
+        if abs(r["isb"][k] - s["isb"][k]) > 1e-6:
+            sys.exit(f"t_s {r['t_s']}: {k} {r['isb'][k]} read, {s['isb'][k]} at the station")
+    if r["source"] != "mqtt":
+        sys.exit(f"source {r['source']}")
+if matched < 50:
+    sys.exit(f"only {matched} samples matched")
+PY
+}
+check "readout --from agrees with the station's own readout" compare_readouts
+"$bin" readout --json --duration 1 --mqtt "$url" --from nobody \
+  --mqtt-credentials "$tmp/viewer.cred" > /dev/null 2> "$tmp/nobody.err"
+check "readout --from a station that is not there says so" grep -q "station nobody.*has no status" "$tmp/nobody.err"
+
 kill -KILL "$station_pid"
 wait "$station_pid" 2> /dev/null
 check "the last will says offline after kill -9" until_true offline

@@ -13,6 +13,8 @@
 #include <thread>
 #include <utility>
 
+#include "client.hpp"
+
 namespace swingspin::mqtt {
 
 std::string utc_now() {
@@ -32,6 +34,8 @@ std::string utc_now() {
 
 namespace {
 
+using detail::reason;
+
 struct Message {
   std::string topic;
   std::string payload;
@@ -39,21 +43,12 @@ struct Message {
   bool retain = false;
 };
 
-void init_library_once() {
-  static std::once_flag once;
-  std::call_once(once, [] { mosquitto_lib_init(); });
-}
-
-/// A CONNACK or PUBACK reason code for a person.
-std::string reason(int rc) {
-  return std::string(mosquitto_reason_string(rc)) + " (MQTT reason " + std::to_string(rc) + ")";
-}
-
 }  // namespace
 
 struct Station::Impl {
   StationOptions o;
-  mosquitto* m = nullptr;
+  detail::ClientPtr client;
+  mosquitto* m = nullptr;  ///< client.get()
   std::string status_topic;
   std::string sample_topic;
   std::string event_topic;
@@ -71,12 +66,6 @@ struct Station::Impl {
   std::string warning;
   bool stopping = false;
   std::thread sender;
-
-  ~Impl() {
-    if (m != nullptr) {
-      mosquitto_destroy(m);
-    }
-  }
 
   // --- libmosquitto's thread ---------------------------------------------
   static void on_connect(mosquitto* /*m*/, void* obj, int rc, int /*flags*/,
@@ -201,7 +190,6 @@ Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options)
   if (Status st = check_station_name(options.station); !st) {
     return st.error();
   }
-  init_library_once();
   auto impl = std::make_unique<Impl>();
   Impl& s = *impl;
   s.o = options;
@@ -209,29 +197,16 @@ Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options)
   s.sample_topic = station_topic(options.station, "sample");
   s.event_topic = station_topic(options.station, "event");
   const std::string url = options.broker.url();
-  const std::string client_id = "swingspin-" + options.station + "-" + std::to_string(getpid());
-  s.m = mosquitto_new(client_id.c_str(), true, &s);
-  if (s.m == nullptr) {
-    return Error{ErrorCode::io, "MQTT: cannot make a client for " + url};
+  auto client = detail::make_client("swingspin-" + options.station + "-" + std::to_string(getpid()),
+                                    &s, options.broker, options.credentials, options.ca_file);
+  if (!client) {
+    return client.error();
   }
-  mosquitto_int_option(s.m, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V5);
-  if (options.credentials) {
-    mosquitto_username_pw_set(s.m, options.credentials->username.c_str(),
-                              options.credentials->password.c_str());
-  }
-  if (options.broker.tls) {
-    const char* ca = options.ca_file.empty() ? nullptr : options.ca_file.c_str();
-    const char* ca_dir = options.ca_file.empty() ? "/etc/ssl/certs" : nullptr;
-    if (const int rc = mosquitto_tls_set(s.m, ca, ca_dir, nullptr, nullptr, nullptr);
-        rc != MOSQ_ERR_SUCCESS) {
-      return Error{ErrorCode::device_config,
-                   "--mqtt-ca " + options.ca_file + ": " + mosquitto_strerror(rc)};
-    }
-  }
+  s.client = std::move(client).value();
+  s.m = s.client.get();
   const Message will = s.status_message("offline");
   mosquitto_will_set_v5(s.m, will.topic.c_str(), static_cast<int>(will.payload.size()),
                         will.payload.data(), 1, true, nullptr);
-  mosquitto_reconnect_delay_set(s.m, 1, 30, true);
   mosquitto_connect_v5_callback_set(s.m, &Impl::on_connect);
   mosquitto_disconnect_v5_callback_set(s.m, &Impl::on_disconnect);
   mosquitto_publish_v5_callback_set(s.m, &Impl::on_publish);
@@ -252,12 +227,9 @@ Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options)
       lock.unlock();
       mosquitto_disconnect(s.m);
       mosquitto_loop_stop(s.m, true);
-      const bool login =
-          *s.refused_rc == 134 || *s.refused_rc == 135 || *s.refused_rc == 4 || *s.refused_rc == 5;
-      return Error{ErrorCode::device_config,
-                   message + (login ? " (check the user name and password in --mqtt-credentials "
-                                      "FILE or SWINGSPIN_MQTT_USERNAME/SWINGSPIN_MQTT_PASSWORD)"
-                                    : "")};
+      return Error{
+          ErrorCode::device_config,
+          message + (detail::login_refused(*s.refused_rc) ? detail::kCheckCredentials : "")};
     }
     if (!s.stats.connected) {
       s.warning = "no answer from the broker at " + url +

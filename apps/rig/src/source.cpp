@@ -14,6 +14,8 @@ std::string_view to_string(SourceKind kind) noexcept {
       return "replay";
     case SourceKind::bridge:
       return "bridge";
+    case SourceKind::remote:
+      return "mqtt";
   }
   return "unknown";
 }

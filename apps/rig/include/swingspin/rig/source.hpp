@@ -90,7 +90,8 @@ struct SourceStatus {
   bool finished = false;  ///< a replay has delivered its last row
 };
 
-enum class SourceKind : std::uint8_t { simulated, bno055, hid, replay, bridge };
+/// remote: another station's samples over an MQTT broker (swingspin::mqtt).
+enum class SourceKind : std::uint8_t { simulated, bno055, hid, replay, bridge, remote };
 std::string_view to_string(SourceKind kind) noexcept;
 
 /// What the simulated rig performs for `swingspin calibrate` (a person
