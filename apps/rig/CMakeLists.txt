@@ -14,6 +14,7 @@ add_library(swingspin_rig STATIC
   src/data.cpp
   src/device_common.cpp
   src/hid_source.cpp
+  src/lesson.cpp
   src/motions.cpp
   src/readout.cpp
   src/replay_source.cpp

@@ -13,7 +13,9 @@
 #include "swingspin/json/report_json.hpp"
 #include "swingspin/json/sample_json.hpp"
 #include "swingspin/rig/data.hpp"
+#include "swingspin/rig/lesson.hpp"
 #include "swingspin/rig/session.hpp"
+#include "swingspin/rig/text.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 #include "swingspin/sequence/sequence.hpp"
 #include "swingspin/web/publisher.hpp"
@@ -84,6 +86,33 @@ void keep_serving(const web::WebView* view, Hold&& hold) {
   }
 }
 
+/// Why two poses reached by different paths differ a little: the servos
+/// rest anywhere within their deadband of each command, in the rig's own
+/// terms (hobby servos in microseconds, others in their units).
+std::string accuracy_text(const RigDescription& rig, const RigSession& s) {
+  bool hobby = true;
+  double widest_deg = 0.0;
+  double widest_units = 0.0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const BusKind bus = rig.joints[i].servo.bus;
+    hobby = hobby && (bus == BusKind::bridge_pwm || bus == BusKind::maestro);
+    const double d = s.deadband_rad(i);
+    if (rad_to_deg(d) > widest_deg) {
+      widest_deg = rad_to_deg(d);
+      widest_units = d * rig.joints[i].servo.units_per_rad;
+    }
+  }
+  // Each end pose lies within the sum of the joints' deadbands of the same
+  // commanded orientation: the two can differ by twice that.
+  const double bound_deg = 2.0 * rad_to_deg(s.settle_tolerance_rad());
+  return rig::format(
+      "each servo rests anywhere within its deadband of the command (%s%.3g %s, up to %.2f deg "
+      "a joint on this model), so two poses reached by different paths can differ by up to "
+      "%.1f deg",
+      hobby ? "the hobby servos' " : "", widest_units, hobby ? "us" : "counts", widest_deg,
+      bound_deg);
+}
+
 }  // namespace
 
 int run_demo(const DemoOptions& options) {
@@ -146,19 +175,80 @@ int run_demo(const DemoOptions& options) {
       show(s.measured_orientation());
     }
   };
-  auto move = [&](const Rotation& target, PlanMode mode) {
-    auto m = s.move_to(target, mode, progress);
+  auto run = [&](const rig::PlannedMove& pm) {
+    auto m = s.run_plan(pm.plan, progress);
     show(s.measured_orientation());
     publisher.flush();
     return m;
   };
-  const Rotation start = s.measured_orientation();
-  show(start);
+  // Every "from the start" figure is measured from the hanging pose (the
+  // zero pose of the ISB angles), wherever the rig stands when the demo
+  // begins (a second run over a port starts where the first ended).
+  const Rotation start = Rotation::identity();
+  const Rotation found = s.measured_orientation();
+  const bool away = found.angular_distance_rad(start) > s.settle_tolerance_rad();
+  show(found);
   publisher.flush();
   auto seq = sequence::load_sequence_file(seq_path, start);
   if (!seq) {
     std::cerr << "swingspin demo: " << seq.error().message << "\n";
     return 1;
+  }
+  // The whole demo, planned and checked before anything moves: to the
+  // hanging pose first when the arm is elsewhere, the sequence, back to
+  // the start, and the direct move to the sequence's end pose.
+  std::vector<rig::LessonMove> lesson;
+  if (away) {
+    lesson.push_back({start, PlanMode::joint, "to the hanging pose first", "", 0.0});
+  }
+  const sequence::Step* last_move = nullptr;
+  double pending_wait = 0.0;
+  for (const sequence::Step& step : seq->steps) {
+    if (step.kind == sequence::StepKind::wait) {
+      pending_wait += step.wait_s;
+      continue;
+    }
+    lesson.push_back({step.target, step.mode, step.label.empty() ? step.text : step.label,
+                      rig::format("%s:%zu", seq_path.c_str(), step.line), pending_wait});
+    pending_wait = 0.0;
+    last_move = &step;
+  }
+  const std::size_t codman_end_index = lesson.size();
+  lesson.push_back({start, PlanMode::joint, "back to the start (joint)", "", pending_wait});
+  lesson.push_back(
+      {last_move->target, PlanMode::swing_then_spin, "swing then spin to the end", "", 0.0});
+  PlanOptions po;
+  po.period_s = 1.0 / options.rate_hz;
+  auto planned = rig::plan_lesson(*rig, rig_path, s.controller().command_rad(), lesson, po);
+  if (!planned) {
+    std::cerr << "swingspin demo: " << planned.error().message << "\n";
+    return 1;
+  }
+  if (options.check) {
+    for (std::size_t k = 0; k < planned->size(); ++k) {
+      const rig::PlannedMove& pm = (*planned)[k];
+      if (options.json) {
+        print_json(event("check", {{"index", k + 1},
+                                   {"label", pm.move.label},
+                                   {"duration_s", pm.facts.duration_s},
+                                   {"reconfigurations", pm.facts.reconfigurations},
+                                   {"singular_passes", pm.facts.singular_passes},
+                                   {"large_joint_travel", pm.facts.large_joint_travel}}));
+      } else {
+        std::printf(
+            "%3zu  %-50s %5.2f s, peak joint speeds %.0f, %.0f, %.0f deg/s%s\n", k + 1,
+            pm.move.label.c_str(), pm.facts.duration_s, rad_to_deg(pm.facts.peak_speed_rad_s[0]),
+            rad_to_deg(pm.facts.peak_speed_rad_s[1]), rad_to_deg(pm.facts.peak_speed_rad_s[2]),
+            pm.facts.large_joint_travel ? " (CAUTION: large joint travel)" : "");
+      }
+    }
+    if (options.json) {
+      print_json(event("check_summary", {{"moves", planned->size()}, {"would_run", true}}));
+    } else {
+      std::printf("\nChecked: the demo's %zu moves would all run on %s; nothing moved.\n",
+                  planned->size(), rig->name.c_str());
+    }
+    return 0;
   }
 
   if (options.json) {
@@ -169,7 +259,9 @@ int run_demo(const DemoOptions& options) {
                                {"backend", s.backend_description()},
                                {"timing", s.realtime_report()},
                                {"web_url", *view != nullptr ? json((*view)->url()) : json(nullptr)},
-                               {"start", swingspin::json::pose_json(start)}}));
+                               {"start", swingspin::json::pose_json(start)},
+                               {"found", swingspin::json::pose_json(found)},
+                               {"moves_to_hanging_first", away}}));
   } else {
     std::printf("swingspin demo: Codman's paradox on the %s\n\n",
                 s.is_hardware() ? "rig" : "simulated rig");
@@ -207,6 +299,20 @@ int run_demo(const DemoOptions& options) {
     }
     hold(1.0);  // a moment for the page to show the arm at rest
   }
+  if (away) {
+    if (!options.json) {
+      std::printf(
+          "The arm is not hanging (it stands at %s): it moves to the hanging pose "
+          "first.\n\n",
+          rig::isb_text(found).c_str());
+      std::fflush(stdout);
+    }
+    auto m = run((*planned)[0]);
+    if (!m) {
+      std::cerr << "swingspin demo: moving to the hanging pose: " << m.error().message << "\n";
+      return 1;
+    }
+  }
   if (!options.json) {
     std::printf(
         "The arm hangs at the side. It makes three swings, and none of them is a spin:\n\n");
@@ -220,26 +326,27 @@ int run_demo(const DemoOptions& options) {
 
   int index = 0;
   MoveResult last;
-  for (const sequence::Step& step : seq->steps) {
-    if (step.kind == sequence::StepKind::wait) {
-      hold(step.wait_s);
-      continue;
+  for (std::size_t k = away ? 1 : 0; k < codman_end_index; ++k) {
+    const rig::PlannedMove& pm = (*planned)[k];
+    hold(pm.move.wait_before_s);
+    if (RigSession::stop_requested()) {
+      std::cerr << "swingspin demo: stopped by Ctrl-C before " << pm.move.where
+                << " (the rig holds where it is)\n";
+      return 1;
     }
-    auto m = move(step.target, step.mode);
+    auto m = run(pm);
     if (!m) {
-      std::cerr << "swingspin demo: " << seq_path << ":" << step.line << ": " << m.error().message
-                << "\n";
+      std::cerr << "swingspin demo: " << pm.move.where << ": " << m.error().message << "\n";
       return 1;
     }
     ++index;
     last = *m;
-    const std::string label = step.label.empty() ? step.text : step.label;
     if (options.json) {
-      json j = move_json("step", label, *m, start);
+      json j = move_json("step", pm.move.label, *m, start);
       j["index"] = index;
       print_json(j);
     } else {
-      print_row(std::to_string(index), label, *m, start);
+      print_row(std::to_string(index), pm.move.label, *m, start);
     }
   }
 
@@ -261,12 +368,13 @@ int run_demo(const DemoOptions& options) {
     std::cerr << "swingspin demo: " << solved.error().message << "\n";
     return 1;
   }
-  auto home = move(start, PlanMode::joint);
+  hold((*planned)[codman_end_index].move.wait_before_s);
+  auto home = run((*planned)[codman_end_index]);
   if (!home) {
     std::cerr << "swingspin demo: going back to the start: " << home.error().message << "\n";
     return 1;
   }
-  auto direct = move(last.target, PlanMode::swing_then_spin);
+  auto direct = run((*planned)[codman_end_index + 1]);
   if (!direct) {
     std::cerr << "swingspin demo: " << direct.error().message << "\n";
     return 1;
@@ -315,10 +423,8 @@ int run_demo(const DemoOptions& options) {
       "error   from the start    time\n");
   print_row("", "back to the start (joint)", *home, start);
   print_row("", "swing then spin to the end", *direct, start);
-  std::printf(
-      "\n  the direct move ends %.3f deg from Codman's end pose (the hobby servos' 5 us\n"
-      "  deadband, about 0.5 deg, is the accuracy of this model).\n\n",
-      agree_deg);
+  std::printf("\n  the direct move ends %.3f deg from Codman's end pose: %s.\n\n", agree_deg,
+              accuracy_text(*rig, s).c_str());
   std::printf(
       "Loop: %llu ticks at %.0f Hz, %llu overruns;\n      %s;\n      %.1f s of rig time in %.3f "
       "s (%.0fx real time)\n",

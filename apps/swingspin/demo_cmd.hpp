@@ -19,6 +19,9 @@ struct DemoOptions {
   WebOptions web;
   /// With --web, start at once instead of waiting for a page to open.
   bool web_start_now = false;
+  /// Plan and check the whole demo, print what each move would do, move
+  /// nothing; exit 0 only when all of it would run.
+  bool check = false;
 };
 
 /// Runs the demo, printing to standard output (with --json, one event per

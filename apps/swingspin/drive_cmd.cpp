@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "report.hpp"
 #include "swingspin/core/angles.hpp"
@@ -11,6 +13,7 @@
 #include "swingspin/core/isb.hpp"
 #include "swingspin/json/report_json.hpp"
 #include "swingspin/rig/backend.hpp"
+#include "swingspin/rig/lesson.hpp"
 #include "swingspin/rig/session.hpp"
 #include "swingspin/rig/text.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
@@ -81,6 +84,113 @@ Result<Target> target_from_options(const DriveOptions& o, PlanMode mode) {
   return Target{solved->rotation, mode, "frame"};
 }
 
+/// Reports an error: text on stderr and, with --json, an `error` event on
+/// stdout ({message, code, exit_status}); returns the exit status.
+int fail(const DriveOptions& o, int status, const std::string& message,
+         std::optional<ErrorCode> code = std::nullopt) {
+  std::cerr << "swingspin drive: " << message << "\n";
+  if (o.json) {
+    nlohmann::json j = json::event_json("error");
+    j["message"] = message;
+    j["code"] = code ? nlohmann::json(std::string(to_string(*code))) : nlohmann::json(nullptr);
+    j["exit_status"] = status;
+    std::cout << j.dump() << '\n' << std::flush;
+  }
+  return status;
+}
+
+/// The sequence file, or standard input for "-" (read once into `stdin_text`
+/// and parsed from there again on later calls).
+Result<sequence::Sequence> load_sequence(const std::string& path, const Rotation& start,
+                                         std::optional<std::string>& stdin_text) {
+  if (path != "-") {
+    return sequence::load_sequence_file(path, start);
+  }
+  if (!stdin_text) {
+    std::string text;
+    std::array<char, 4096> buf{};
+    while (std::cin.read(buf.data(), buf.size()) || std::cin.gcount() > 0) {
+      text.append(buf.data(), static_cast<std::size_t>(std::cin.gcount()));
+      if (text.size() > sequence::kMaxSequenceFileBytes) {
+        return Error{ErrorCode::out_of_range, "<stdin>: more than " +
+                                                  std::to_string(sequence::kMaxSequenceFileBytes) +
+                                                  " bytes: not a sequence"};
+      }
+    }
+    stdin_text = std::move(text);
+  }
+  return sequence::parse_sequence(*stdin_text, "<stdin>", start);
+}
+
+std::string speeds_text(const RigDescription& rig, const JointAngles& speed_rad_s) {
+  std::string t;
+  for (std::size_t i = 0; i < 3; ++i) {
+    t += format("%s%.0f/%.0f", i == 0 ? "" : ", ", rad_to_deg(speed_rad_s[i]),
+                rad_to_deg(rig.joints[i].max_speed_rad_s));
+  }
+  return t + " deg/s";
+}
+
+nlohmann::json deg3(const JointAngles& a) {
+  return nlohmann::json::array({rad_to_deg(a[0]), rad_to_deg(a[1]), rad_to_deg(a[2])});
+}
+
+/// --check: what each planned move would do, nothing moved.
+void print_check(const DriveOptions& o, const RigDescription& rig,
+                 const std::vector<rig::PlannedMove>& moves) {
+  double total_s = 0.0;
+  for (std::size_t k = 0; k < moves.size(); ++k) {
+    const rig::PlannedMove& pm = moves[k];
+    const rig::MoveFacts& f = pm.facts;
+    total_s += pm.move.wait_before_s + f.duration_s;
+    if (o.json) {
+      nlohmann::json j = json::event_json("check");
+      j["index"] = k + 1;
+      j["label"] = pm.move.label;
+      j["where"] = pm.move.where;
+      j["mode"] = std::string(to_string(pm.move.mode));
+      j["duration_s"] = f.duration_s;
+      j["peak_speed_deg_s"] = deg3(f.peak_speed_rad_s);
+      j["max_speed_deg_s"] = deg3({rig.joints[0].max_speed_rad_s, rig.joints[1].max_speed_rad_s,
+                                   rig.joints[2].max_speed_rad_s});
+      j["joint_travel_deg"] = deg3(f.travel_rad);
+      j["turn_deg"] = rad_to_deg(f.turn_rad);
+      j["reconfigurations"] = f.reconfigurations;
+      j["singular_passes"] = f.singular_passes;
+      j["large_joint_travel"] = f.large_joint_travel;
+      std::cout << j.dump() << '\n';
+      continue;
+    }
+    std::printf("%3zu  %s  (%s)\n", k + 1, pm.move.label.c_str(),
+                std::string(to_string(pm.move.mode)).c_str());
+    std::printf(
+        "     %.2f s; peak joint speeds %s; arm turns %.1f deg, joints travel %.0f, %.0f, "
+        "%.0f deg\n",
+        f.duration_s, speeds_text(rig, f.peak_speed_rad_s).c_str(), rad_to_deg(f.turn_rad),
+        rad_to_deg(f.travel_rad[0]), rad_to_deg(f.travel_rad[1]), rad_to_deg(f.travel_rad[2]));
+    std::printf(
+        "     %zu reconfiguration%s (aligned joints turning together, the arm still); "
+        "near a singular pose %zu time%s\n",
+        f.reconfigurations, f.reconfigurations == 1 ? "" : "s", f.singular_passes,
+        f.singular_passes == 1 ? "" : "s");
+    if (f.large_joint_travel) {
+      std::printf("     CAUTION: %s\n", rig::large_travel_text(rig, f).c_str());
+    }
+  }
+  if (o.json) {
+    nlohmann::json j = json::event_json("check_summary");
+    j["moves"] = moves.size();
+    j["would_run"] = true;
+    j["time_s"] = total_s;
+    std::cout << j.dump() << '\n';
+  } else {
+    std::printf(
+        "\nChecked: all %zu move%s would run, about %.1f s with the waits; nothing "
+        "moved.\n",
+        moves.size(), moves.size() == 1 ? "" : "s", total_s);
+  }
+}
+
 void progress_line(const MoveProgress& p) {
   const int width = 30;
   const int filled = static_cast<int>(p.fraction * width);
@@ -95,92 +205,131 @@ void progress_line(const MoveProgress& p) {
 int run_drive(const DriveOptions& options) {
   auto mode = parse_plan_mode(options.mode);
   if (!mode) {
-    std::cerr << "swingspin drive: --mode: " << mode.error().message << "\n";
-    return 2;
+    return fail(options, 2, "--mode: " + mode.error().message, mode.error().code);
   }
   const std::string rig_path =
       options.rig_path.empty() ? rigfile::default_rig_path() : options.rig_path;
   auto rig = rigfile::load_rig_file(rig_path);
   if (!rig) {
-    std::cerr << "swingspin drive: " << rig.error().message << "\n";
-    return 1;
+    return fail(options, 1, rig.error().message, rig.error().code);
+  }
+  // A bad target or sequence file is refused before any device is opened.
+  std::optional<std::string> stdin_text;
+  std::optional<Target> single;
+  if (!options.sequence_path.empty()) {
+    if (auto seq = load_sequence(options.sequence_path, Rotation::identity(), stdin_text); !seq) {
+      return fail(options, 1, seq.error().message, seq.error().code);
+    }
+  } else {
+    auto t = target_from_options(options, *mode);
+    if (!t) {
+      return fail(options, 2, t.error().message, t.error().code);
+    }
+    single = *t;
   }
   SessionOptions so;
   so.rate_hz = options.rate_hz;
   so.realtime = options.realtime;
   auto session = swingspin::rig::open_session(*rig, rig_path, options.backend, so);
   if (!session) {
-    std::cerr << "swingspin drive: " << session.error().message << "\n";
-    return 1;
+    return fail(options, 1, session.error().message, session.error().code);
   }
   RigSession& s = **session;
   RigSession::install_stop_signals();
   const Rotation start = s.measured_orientation();
 
-  // Every target is resolved (and the file checked) before anything moves.
-  std::vector<Target> targets;
-  std::vector<double> waits;  // wait before each target
-  if (!options.sequence_path.empty()) {
-    auto seq = sequence::load_sequence_file(options.sequence_path, start);
+  // The whole lesson: every move, and the wait before it.
+  std::vector<rig::LessonMove> lesson;
+  if (single) {
+    lesson.push_back({single->q_thorax_humerus, single->mode, single->label, "", 0.0});
+  } else {
+    // Parsed from where the rig stands (relative steps before the first
+    // absolute one are relative to it).
+    auto seq = load_sequence(options.sequence_path, start, stdin_text);
     if (!seq) {
-      std::cerr << "swingspin drive: " << seq.error().message << "\n";
-      return 1;
+      return fail(options, 1, seq.error().message, seq.error().code);
     }
+    const std::string source = options.sequence_path == "-" ? "<stdin>" : options.sequence_path;
     double pending_wait = 0.0;
     for (const sequence::Step& st : seq->steps) {
       if (st.kind == sequence::StepKind::wait) {
         pending_wait += st.wait_s;
         continue;
       }
-      targets.push_back(
-          Target{st.target, st.mode,
-                 st.label.empty() ? format("line %zu: %s", st.line, st.text.c_str()) : st.label});
-      waits.push_back(pending_wait);
+      lesson.push_back({st.target, st.mode,
+                        st.label.empty() ? format("line %zu: %s", st.line, st.text.c_str())
+                                         : format("%s (line %zu: %s)", st.label.c_str(), st.line,
+                                                  st.text.c_str()),
+                        format("%s:%zu", source.c_str(), st.line), pending_wait});
       pending_wait = 0.0;
     }
-  } else {
-    auto t = target_from_options(options, *mode);
-    if (!t) {
-      std::cerr << "swingspin drive: " << t.error().message << "\n";
-      return 2;
+  }
+  // Planned and checked whole, each move from where the one before ends,
+  // before anything moves.
+  PlanOptions po;
+  po.period_s = 1.0 / options.rate_hz;
+  auto planned = rig::plan_lesson(*rig, rig_path, s.controller().command_rad(), lesson, po);
+  if (!planned) {
+    return fail(options, 1, planned.error().message, planned.error().code);
+  }
+  if (options.check) {
+    if (!options.json) {
+      std::printf("swingspin drive --check: %s (%s), %s, %.0f Hz\n\n", rig->name.c_str(),
+                  rig_path.c_str(), s.backend_description().c_str(), options.rate_hz);
     }
-    targets.push_back(*t);
-    waits.push_back(0.0);
+    print_check(options, *rig, *planned);
+    return 0;
   }
 
   const bool tty = isatty(STDOUT_FILENO) == 1 && !options.json;
   if (!options.json) {
     std::printf("swingspin drive: %s (%s), %s, %.0f Hz\n", rig->name.c_str(), rig_path.c_str(),
                 s.backend_description().c_str(), options.rate_hz);
+    std::printf("  checked: all %zu move%s can run within the joint limits\n", planned->size(),
+                planned->size() == 1 ? "" : "s");
     if (!s.measures_position()) {
       std::printf("  (hobby servos report no position: the poses shown are the commands)\n");
     }
   }
   JointAngles peak{};
+  JointAngles peak_commanded{};
   double worst_error = 0.0;
-  for (std::size_t k = 0; k < targets.size(); ++k) {
-    s.hold(waits[k]);
+  const double tolerance_rad = s.settle_tolerance_rad();
+  for (std::size_t k = 0; k < planned->size(); ++k) {
+    const rig::PlannedMove& pm = (*planned)[k];
+    const rig::LessonMove& t = pm.move;
+    s.hold(t.wait_before_s);
     if (swingspin::rig::RigSession::stop_requested()) {
-      std::cerr << "swingspin drive: stopped by Ctrl-C before " << targets[k].label
-                << " (the rig holds where it is)\n";
-      return 1;
+      return fail(options, 1,
+                  "stopped by Ctrl-C before " + t.label + " (the rig holds where it is)",
+                  ErrorCode::invalid_state);
     }
-    const Target& t = targets[k];
     if (!options.json) {
       std::printf("\n%s  (%s)\n", t.label.c_str(), std::string(to_string(t.mode)).c_str());
     }
-    auto m = s.move_to(t.q_thorax_humerus, t.mode,
-                       tty ? std::function<void(const MoveProgress&)>(progress_line)
-                           : std::function<void(const MoveProgress&)>());
+    if (pm.facts.large_joint_travel) {
+      const std::string caution = rig::large_travel_text(*rig, pm.facts);
+      if (options.json) {
+        nlohmann::json j = json::event_json("caution");
+        j["label"] = t.label;
+        j["message"] = caution;
+        std::cout << j.dump() << '\n' << std::flush;
+      } else {
+        std::printf("  CAUTION: %s\n", caution.c_str());
+        std::fflush(stdout);
+      }
+    }
+    auto m = s.run_plan(pm.plan, tty ? std::function<void(const MoveProgress&)>(progress_line)
+                                     : std::function<void(const MoveProgress&)>());
     if (tty) {
       std::printf("\n");
     }
     if (!m) {
-      std::cerr << "swingspin drive: " << t.label << ": " << m.error().message << "\n";
-      return 1;
+      return fail(options, 1, t.label + ": " + m.error().message, m.error().code);
     }
     for (std::size_t i = 0; i < 3; ++i) {
       peak[i] = std::max(peak[i], m->peak_speed_rad_s[i]);
+      peak_commanded[i] = std::max(peak_commanded[i], m->commanded_peak_speed_rad_s[i]);
     }
     worst_error = std::max(worst_error, m->error_rad);
     const SwingSpin rel = relative_to_start(start, m->reached);
@@ -188,14 +337,16 @@ int run_drive(const DriveOptions& options) {
       json::MoveReport report;
       report.label = t.label;
       report.mode = t.mode;
-      report.target = t.q_thorax_humerus;
+      report.target = t.target;
       report.reached = m->reached;
       report.error_rad = m->error_rad;
       report.planned = m->swing_spin;
       report.from_start = rel;
       report.time_s = m->time_taken_s;
       report.peak_speed_rad_s = m->peak_speed_rad_s;
-      std::cout << json::move_report_json("move", report).dump() << '\n' << std::flush;
+      nlohmann::json j = json::move_report_json("move", report);
+      j["commanded_peak_speed_deg_s"] = deg3(m->commanded_peak_speed_rad_s);
+      std::cout << j.dump() << '\n' << std::flush;
     } else {
       std::printf("  planned: swing %.1f deg, then spin %.1f deg\n",
                   rad_to_deg(m->swing_spin.swing_angle_rad),
@@ -206,25 +357,29 @@ int run_drive(const DriveOptions& options) {
       std::printf("  from the start: swing %.1f deg, spin %.1f deg\n",
                   rad_to_deg(rel.swing_angle_rad), rad_to_deg(rel.spin_angle_rad));
     }
+    if (auto short_by = rig::short_of_target(*rig, rig_path, pm, *m, tolerance_rad)) {
+      return fail(options, 1, t.label + ": " + *short_by, ErrorCode::out_of_range);
+    }
   }
   const drivers::LoopStats st = s.loop_stats();
   if (options.json) {
     nlohmann::json summary = json::event_json("summary");
-    summary["moves"] = targets.size();
+    summary["moves"] = planned->size();
     summary["worst_error_deg"] = rad_to_deg(worst_error);
     summary["time_s"] = s.time_s();
-    summary["peak_speed_deg_s"] =
-        nlohmann::json::array({rad_to_deg(peak[0]), rad_to_deg(peak[1]), rad_to_deg(peak[2])});
+    summary["peak_speed_deg_s"] = deg3(peak);
+    summary["commanded_peak_speed_deg_s"] = deg3(peak_commanded);
     summary["overruns"] = st.overruns;
     summary["loop"] = loop_stats_json(st, s.paced());
     std::cout << summary.dump() << '\n';
   } else {
     std::printf("\nSummary: %zu move%s, worst orientation error %.3f deg, %.2f s of rig time\n",
-                targets.size(), targets.size() == 1 ? "" : "s", rad_to_deg(worst_error),
+                planned->size(), planned->size() == 1 ? "" : "s", rad_to_deg(worst_error),
                 s.time_s());
     for (std::size_t i = 0; i < 3; ++i) {
-      std::printf("  joint %zu %-20s peak %6.1f deg/s (limit %.0f)\n", i + 1,
-                  rig->joints[i].name.c_str(), rad_to_deg(peak[i]),
+      std::printf("  joint %zu %-20s peak %6.1f deg/s commanded, %6.1f %s (limit %.0f)\n", i + 1,
+                  rig->joints[i].name.c_str(), rad_to_deg(peak_commanded[i]), rad_to_deg(peak[i]),
+                  s.measures_position() ? "measured" : "shown",
                   rad_to_deg(rig->joints[i].max_speed_rad_s));
     }
     std::printf(

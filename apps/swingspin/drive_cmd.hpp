@@ -14,7 +14,9 @@ struct DriveOptions {
   std::vector<double> quaternion;  ///< w, x, y, z
   std::vector<double> axis_angle;  ///< x, y, z, angle_deg (from the zero pose)
   std::vector<double> frame;       ///< F1, F2, F3 (9 numbers, thorax coordinates)
-  std::string sequence_path;
+  std::string sequence_path;       ///< "-": standard input
+  /// Plan and check every move, print what each would do, move nothing.
+  bool check = false;
   std::string mode = "swing_then_spin";
   bool json = false;
   bool realtime = false;

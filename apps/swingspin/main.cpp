@@ -122,6 +122,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1.0, 1000.0));
   add_backend_options(demo, demo_options.backend);
   swingspin::app::add_web_options(demo, demo_options.web);
+  demo->add_flag("--check", demo_options.check,
+                 "Plan and check the whole demo, print what each move would do and move nothing; "
+                 "exit 0 only when all of it would run");
   demo->add_flag("--web-start-now", demo_options.web_start_now,
                  "With --web, start moving at once (default: when a page is open)");
 
@@ -150,7 +153,10 @@ int main(int argc, char** argv) {
                    "Target humerus frame F1 F2 F3 in thorax coordinates (9 numbers)")
       ->expected(9);
   drive->add_option("--sequence", drive_options.sequence_path,
-                    "Run a sequence file (see sequences/README.md)");
+                    "Run a sequence file (see sequences/README.md); - reads standard input");
+  drive->add_flag("--check", drive_options.check,
+                  "Plan and check every move (limits, speeds), print what each would do "
+                  "and move nothing; exit 0 only when all of them would run");
   drive->add_option("--mode", drive_options.mode, "swing_then_spin, direct or joint")
       ->capture_default_str();
   drive->add_flag("--json", drive_options.json, "One JSON object per move and a summary");

@@ -269,6 +269,20 @@ void RigSession::run_ticks(std::size_t n) {
   });
 }
 
+double RigSession::deadband_rad(std::size_t joint) const noexcept {
+  // The sim's own deadband; on hardware with feedback, 2 units (counts).
+  const double deadband_units = sim_ ? sim_->bus().config().servos[joint].deadband_units : 2.0;
+  return deadband_units / std::abs(rig_.joints[joint].servo.units_per_rad);
+}
+
+double RigSession::settle_tolerance_rad() const noexcept {
+  double sum = 1e-6;
+  for (std::size_t i = 0; i < 3; ++i) {
+    sum += deadband_rad(i);
+  }
+  return sum;
+}
+
 bool RigSession::settled() noexcept {
   if (!sim_ && !hw_.bus->has_position_feedback()) {
     return false;  // no feedback: move_to waits hobby_settle_s_ instead
@@ -277,10 +291,7 @@ bool RigSession::settled() noexcept {
   const JointAngles& cmd = controller_->command_rad();
   for (std::size_t i = 0; i < 3; ++i) {
     // Within the servo's deadband (in joint terms) of the command.
-    // The sim's own deadband; on hardware with feedback, 2 units (counts).
-    const double deadband_units = sim_ ? sim_->bus().config().servos[i].deadband_units : 2.0;
-    const double deadband_rad = deadband_units / rig_.joints[i].servo.units_per_rad;
-    if (std::abs(actual[i] - cmd[i]) > deadband_rad + 1e-9) {
+    if (std::abs(actual[i] - cmd[i]) > deadband_rad(i) + 1e-9) {
       return false;
     }
   }
@@ -302,6 +313,31 @@ Result<MoveResult> RigSession::move_to_timed(
     return st.error();
   }
   return execute(target, progress);
+}
+
+Result<MoveResult> RigSession::run_plan(const Plan& plan,
+                                        const std::function<void(const MoveProgress&)>& progress) {
+  const auto w0 = std::chrono::steady_clock::now();
+  Result<MoveResult> result = Error{ErrorCode::out_of_range, "not run"};
+  const JointAngles& from = plan.at_tick(0).angles_rad;
+  const JointAngles& cmd = controller_->command_rad();
+  bool here = true;
+  for (std::size_t i = 0; i < 3; ++i) {
+    here = here && std::abs(from[i] - cmd[i]) <= 1e-6;
+  }
+  if (controller_->state() == ControllerState::moving) {
+    result = Error{ErrorCode::invalid_state, "still moving: the last move has not ended"};
+  } else if (!here) {
+    result = Error{ErrorCode::invalid_state,
+                   "the rig is not where this move was planned to start (it was moved since "
+                   "the lesson was checked): nothing moved"};
+  } else if (Status loaded = load(plan); !loaded) {
+    result = loaded.error();
+  } else {
+    result = execute(plan.target(), progress);
+  }
+  wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  return result;
 }
 
 Result<MoveResult> RigSession::move_joints(
@@ -374,6 +410,7 @@ Result<MoveResult> RigSession::execute(const Rotation& target,
   r.target = target;
   r.plan_duration_s = plan->duration_s();
   r.swing_spin = plan->swing_spin();
+  r.commanded_peak_speed_rad_s = plan->peak_speed_rad_s();
   const double t0 = time_s();
   const double dt = 1.0 / options_.rate_hz;
   // Progress progress_hz times a second of rig time, between bursts of ticks.

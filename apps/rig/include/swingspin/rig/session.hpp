@@ -71,6 +71,9 @@ struct MoveResult {
   double time_taken_s = 0.0;       ///< rig time from start to settled
   SwingSpin swing_spin;            ///< of the planned rotation, relative to the long axis
   JointAngles peak_speed_rad_s{};  ///< measured on the rig
+  /// The plan's own peak speeds (what was commanded), beside the measured
+  /// ones: over a port, measured speeds include the servos' own response.
+  JointAngles commanded_peak_speed_rad_s{};
   JointAngles final_angles_rad{};
 };
 
@@ -93,6 +96,20 @@ class RigSession {
   /// before anything moves: on error nothing has moved.
   Result<MoveResult> move_to(const Rotation& target, PlanMode mode,
                              const std::function<void(const MoveProgress&)>& progress = {});
+  /// Runs `plan`, made beforehand (rig::plan_lesson), to its end and waits
+  /// for the servos to settle, as move_to. Refused, with nothing moved,
+  /// when the controller's command is not where the plan starts (within
+  /// 1e-6 rad a joint): the rig was moved since it was planned.
+  Result<MoveResult> run_plan(const Plan& plan,
+                              const std::function<void(const MoveProgress&)>& progress = {});
+  /// The largest orientation error (rad) a settled move may end with: the
+  /// sum over the joints of the deadband settled() allows (the sim's own,
+  /// or 2 units on hardware with feedback), in joint terms, and 1e-6 rad
+  /// more for rounding. Hobby servos report no position: there the
+  /// reached pose is the command, within the same bound.
+  [[nodiscard]] double settle_tolerance_rad() const noexcept;
+  /// The deadband settled() allows joint `joint` (0..2; rad, joint terms).
+  [[nodiscard]] double deadband_rad(std::size_t joint) const noexcept;
   /// Moves the joints straight (in joint space) to exactly `target_rad`,
   /// within the limits (for jogging one joint).
   Result<MoveResult> move_joints(const JointAngles& target_rad,
