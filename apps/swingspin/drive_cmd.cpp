@@ -11,6 +11,7 @@
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/frame_solve.hpp"
 #include "swingspin/core/isb.hpp"
+#include "swingspin/json/core_json.hpp"
 #include "swingspin/json/report_json.hpp"
 #include "swingspin/rig/backend.hpp"
 #include "swingspin/rig/lesson.hpp"
@@ -136,7 +137,7 @@ nlohmann::json deg3(const JointAngles& a) {
 }
 
 /// --check: what each planned move would do, nothing moved.
-void print_check(const DriveOptions& o, const RigDescription& rig,
+void print_check(const DriveOptions& o, const RigDescription& rig, const Rotation& start,
                  const std::vector<rig::PlannedMove>& moves) {
   double total_s = 0.0;
   for (std::size_t k = 0; k < moves.size(); ++k) {
@@ -182,6 +183,7 @@ void print_check(const DriveOptions& o, const RigDescription& rig,
     j["moves"] = moves.size();
     j["would_run"] = true;
     j["time_s"] = total_s;
+    j["start"] = json::pose_json(start);
     std::cout << j.dump() << '\n';
   } else {
     std::printf(
@@ -277,7 +279,7 @@ int run_drive(const DriveOptions& options) {
       std::printf("swingspin drive --check: %s (%s), %s, %.0f Hz\n\n", rig->name.c_str(),
                   rig_path.c_str(), s.backend_description().c_str(), options.rate_hz);
     }
-    print_check(options, *rig, *planned);
+    print_check(options, *rig, start, *planned);
     return 0;
   }
 

@@ -32,3 +32,12 @@ add_test(NAME readout_app_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readout_e2e.sh $<TARGET_FILE:swingspin>
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(readout_app_e2e PROPERTIES TIMEOUT 300)
+
+# A lesson as a teacher runs it: checked whole before anything moves,
+# `--check` on every shipped rig with every shipped sequence and the demo,
+# large joint travel announced, errors as JSON, a sequence on stdin, and the
+# demo twice in a row over `swingspin sim`'s Dynamixel bus.
+add_test(NAME lesson_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lesson_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(lesson_e2e PROPERTIES TIMEOUT 600)

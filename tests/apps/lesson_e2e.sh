@@ -1,0 +1,222 @@
+#!/usr/bin/env bash
+# End-to-end checks of a lesson as a teacher runs it (`drive`, `demo`, their
+# --check) with the real binary, on the in-process simulated rig and on
+# `swingspin sim`'s Dynamixel bus on a pseudo-terminal:
+#  - a sequence whose line 4 is unreachable moves nothing, and says why in
+#    ISB degrees and rig-file keys;
+#  - --check runs for every shipped rig with every shipped sequence and the
+#    demo, and moves nothing (the pose over a port is unchanged after it);
+#  - a move with a large joint travel for a small turn is announced before
+#    it starts;
+#  - --json errors are an object on stdout; --sequence - reads stdin;
+#  - the demo run twice in a row over a port gives the same conclusion.
+#
+#   bash tests/apps/lesson_e2e.sh /path/to/swingspin /path/to/repo
+#
+# Prints one line per check (ok / FAIL), then "lesson_e2e: N passed, M
+# failed"; exits 0 when every check passed. Needs jq. Synchronises on
+# files and exit statuses, never on a fixed sleep (the polls have deadlines
+# for failures only).
+set -uo pipefail
+
+prog=lesson_e2e
+if (($# != 2)); then
+  printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
+  exit 2
+fi
+bin=$1
+repo=$2
+command -v jq > /dev/null || {
+  printf '%s: jq is needed (apt-get install jq)\n' "$prog" >&2
+  exit 1
+}
+
+tmp=$(mktemp -d)
+sim_pid=
+cleanup() {
+  if [[ -n $sim_pid ]]; then
+    kill -INT "$sim_pid" 2> /dev/null
+    wait "$sim_pid" 2> /dev/null
+  fi
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+passed=0
+failed=0
+pass() {
+  passed=$((passed + 1))
+  printf 'ok   %s\n' "$1"
+}
+fail() {
+  failed=$((failed + 1))
+  printf 'FAIL %s\n' "$1"
+  if [[ -n ${2-} && -r $2 ]]; then sed 's/^/    /' "$2" | head -8; fi
+}
+# near A B TOL: |A - B| <= TOL
+near() {
+  awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }'
+}
+wait_until() {
+  local secs=$1 i
+  shift
+  for ((i = 0; i < secs * 20; ++i)); do
+    "$@" && return 0
+    sleep 0.05
+  done
+  return 1
+}
+
+# --- a lesson is checked whole ---------------------------------------------------
+printf 'isb 0 30 0\nisb 0 60 0\nisb 90 90 0\nisb 90 90 170\n' > "$tmp/far.seq"
+status=0
+timeout 120 "$bin" drive --json --sequence "$tmp/far.seq" > "$tmp/out" 2> "$tmp/err" || status=$?
+moves=$(grep -c '"event":"move"' "$tmp/out")
+msg=$(jq -r 'select(.event == "error") | .message' "$tmp/out")
+if ((status == 1 && moves == 0)) && [[ $msg == *"far.seq:4"* && $msg == *"nothing has moved"* ]]; then
+  pass "a sequence whose line 4 is unreachable moves nothing (exit $status, $moves moves)"
+else
+  fail "a sequence whose line 4 is unreachable moves nothing (exit $status, $moves moves)" "$tmp/err"
+fi
+# In words a teacher can act on: ISB degrees, the rig-file key, the nearest pose.
+if grep -q 'the target: plane 90.0, elevation 90.0, axial 170.0 deg (ISB)' "$tmp/err" &&
+  grep -q 'max_deg of the \[\[joint\]\] named "axial_rotation" from 100.0 to 170.0' "$tmp/err" &&
+  grep -q 'nearest pose this rig can reach: plane 90.0, elevation 90.0, axial 100.0 deg (ISB)' "$tmp/err"; then
+  pass "the refusal names the target in ISB degrees, the limit to widen and the nearest pose"
+else
+  fail "the refusal names the target in ISB degrees, the limit to widen and the nearest pose" "$tmp/err"
+fi
+status=0
+timeout 120 "$bin" drive --check --sequence "$tmp/far.seq" > "$tmp/out" 2> "$tmp/err" || status=$?
+if ((status == 1)) && grep -q 'far.seq:4' "$tmp/err" && ! grep -q 'would run' "$tmp/out"; then
+  pass "drive --check refuses the same sequence (exit $status)"
+else
+  fail "drive --check refuses the same sequence (exit $status)" "$tmp/err"
+fi
+
+# --- --check for every shipped rig with every shipped sequence and the demo --------
+pairs=0
+bad=0
+for rig in "$repo"/rigs/*.toml; do
+  for seq in "$repo"/sequences/*.seq; do
+    pairs=$((pairs + 1))
+    n=$(grep -cE '^[[:space:]]*(home|isb|quaternion|axis_angle|rotate|swing|point|spin|frame)\b' "$seq")
+    status=0
+    timeout 300 "$bin" drive --check --json --rig "$rig" --sequence "$seq" > "$tmp/out" 2> "$tmp/err" ||
+      status=$?
+    checks=$(grep -c '"event":"check"' "$tmp/out")
+    would=$(jq -r 'select(.event == "check_summary") | .would_run' "$tmp/out")
+    if ((status != 0 || checks != n)) || [[ $would != true ]]; then
+      bad=$((bad + 1))
+      printf '    %s with %s: exit %d, %d of %d moves checked\n' "${rig##*/}" "${seq##*/}" \
+        "$status" "$checks" "$n"
+      head -3 "$tmp/err" | sed 's/^/      /'
+    fi
+  done
+  pairs=$((pairs + 1))
+  status=0
+  timeout 300 "$bin" demo --check --json --rig "$rig" > "$tmp/out" 2> "$tmp/err" || status=$?
+  if ((status != 0)) || [[ $(jq -r 'select(.event == "check_summary") | .would_run' "$tmp/out") != true ]]; then
+    bad=$((bad + 1))
+    printf '    %s with the demo: exit %d\n' "${rig##*/}" "$status"
+    head -3 "$tmp/err" | sed 's/^/      /'
+  fi
+done
+if ((bad == 0 && pairs > 0)); then
+  pass "--check: all $pairs (rig, sequence or demo) pairs would run"
+else
+  fail "--check: $bad of $pairs (rig, sequence or demo) pairs would not run"
+fi
+
+# --- a large joint travel for a small turn is announced -------------------------------
+status=0
+timeout 60 "$bin" drive --check --json --axis-angle 0 0 1 1.5708 > "$tmp/out" 2> "$tmp/err" || status=$?
+if ((status == 0)) && jq -s -e 'map(select(.event == "check")) | length == 1 and (.[0] | .large_joint_travel == true and (.joint_travel_deg | max) > 45 and .turn_deg < 2)' "$tmp/out" > /dev/null; then
+  pass "drive --check shows the large joint travel of a 1.6 deg turn from hanging"
+else
+  fail "drive --check shows the large joint travel of a 1.6 deg turn from hanging" "$tmp/out"
+fi
+status=0
+timeout 60 "$bin" drive --json --axis-angle 0 0 1 1.5708 > "$tmp/out" 2> "$tmp/err" || status=$?
+order=$(jq -r '.event' "$tmp/out" | tr '\n' ' ')
+if ((status == 0)) && [[ $order == "caution move summary "* ]]; then
+  pass "drive announces the large joint travel before the move ($order)"
+else
+  fail "drive announces the large joint travel before the move (exit $status: $order)" "$tmp/err"
+fi
+timeout 60 "$bin" drive --isb 0 90 0 > "$tmp/out" 2> "$tmp/err"
+if ! grep -q CAUTION "$tmp/out"; then
+  pass "a plain 90 deg abduction is not announced"
+else
+  fail "a plain 90 deg abduction is not announced" "$tmp/out"
+fi
+
+# --- scripting: errors as JSON on stdout; a sequence on stdin ------------------------
+status=0
+timeout 60 "$bin" drive --json --isb 0 200 0 > "$tmp/out" 2> "$tmp/err" || status=$?
+if ((status == 2)) && jq -s -e 'map(select(.event == "error")) | length == 1 and (.[0] | .code == "out_of_range" and .exit_status == 2 and (.message | test("elevation 200 deg is outside 0..180")))' "$tmp/out" > /dev/null &&
+  grep -q 'elevation 200 deg is outside' "$tmp/err"; then
+  pass "drive --json reports a bad target as an error object on stdout and text on stderr"
+else
+  fail "drive --json reports a bad target as an error object on stdout (exit $status)" "$tmp/out"
+fi
+status=0
+printf 'label up\nisb 0 90 0\nwait 0.1\nhome\n' |
+  timeout 60 "$bin" drive --json --sequence - > "$tmp/out" 2> "$tmp/err" || status=$?
+if ((status == 0)) && [[ $(grep -c '"event":"move"' "$tmp/out") == 2 ]] &&
+  near "$(jq -r 'select(.event == "move" and .label == "up (line 2: isb 0 90 0)") | .reached.isb.elevation_deg' "$tmp/out")" 90 1.5; then
+  pass "drive --sequence - runs a sequence from standard input"
+else
+  fail "drive --sequence - runs a sequence from standard input (exit $status)" "$tmp/err"
+fi
+status=0
+printf 'isb 0 90 0\nisb 0 400 0\n' |
+  timeout 60 "$bin" drive --json --sequence - > "$tmp/out" 2> "$tmp/err" || status=$?
+if ((status == 1)) && grep -q '<stdin>:2' "$tmp/err" && ! grep -q '"event":"move"' "$tmp/out"; then
+  pass "a bad line on standard input names <stdin>:2 and moves nothing"
+else
+  fail "a bad line on standard input names <stdin>:2 and moves nothing (exit $status)" "$tmp/err"
+fi
+
+# --- over a port: --check moves nothing; the demo twice gives one conclusion ----------
+rig_dxl=$repo/rigs/gimbal_yxy_dynamixel.toml
+links=$tmp/sim
+"$bin" sim --rig "$rig_dxl" --link-dir "$links" --duration 600 > "$tmp/sim.out" 2>&1 &
+sim_pid=$!
+if wait_until 60 test -e "$links/dynamixel"; then
+  port=$links/dynamixel
+  timeout 120 "$bin" drive --check --rig "$rig_dxl" --port "$port" --isb 0 90 0 > "$tmp/c1" 2>&1
+  s1=$?
+  timeout 120 "$bin" drive --check --json --rig "$rig_dxl" --port "$port" --isb 0 90 0 > "$tmp/c2" 2>&1
+  s2=$?
+  elev=$(jq -r 'select(.event == "check_summary") | .start.isb.elevation_deg' "$tmp/c2" 2> /dev/null)
+  if ((s1 == 0 && s2 == 0)) && near "$elev" 0 0.5; then
+    pass "drive --check over a port moves nothing (the arm still hangs: elevation $elev deg)"
+  else
+    fail "drive --check over a port moves nothing (exit $s1 $s2, elevation $elev)" "$tmp/c2"
+  fi
+  for run in 1 2; do
+    timeout 300 "$bin" demo --json --rig "$rig_dxl" --port "$port" > "$tmp/demo$run" 2> "$tmp/demo$run.err"
+    eval "d$run=$?"
+  done
+  # Independent of the demo's own text: the paradox is a 90 deg spin about
+  # the long axis, with the long axis back where it started (hanging).
+  a1=$(jq -r 'select(.event == "paradox") | .axial_rotation_deg' "$tmp/demo1")
+  a2=$(jq -r 'select(.event == "paradox") | .axial_rotation_deg' "$tmp/demo2")
+  l2=$(jq -r 'select(.event == "paradox") | .long_axis_from_start_deg' "$tmp/demo2")
+  first=$(jq -r 'select(.event == "start") | .moves_to_hanging_first' "$tmp/demo2")
+  if ((d1 == 0 && d2 == 0)) && near "${a1:-0}" -90 2 && near "${a2:-0}" -90 2 && near "${l2:-9}" 0 1 &&
+    [[ $first == true ]]; then
+    pass "the demo twice over a port: both turn $a1 / $a2 deg about the long axis; the second moves to hanging first"
+  else
+    fail "the demo twice over a port (exit $d1 $d2; axial $a1 / $a2; long axis $l2; hanging first: $first)" "$tmp/demo2.err"
+  fi
+  kill -INT "$sim_pid" 2> /dev/null
+  wait "$sim_pid" 2> /dev/null
+  sim_pid=
+else
+  fail "swingspin sim did not make its links" "$tmp/sim.out"
+fi
+
+printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
+((failed == 0))
