@@ -334,6 +334,12 @@ int run_demo(const DemoOptions& options) {
                 << " (the rig holds where it is)\n";
       return 1;
     }
+    if (const ControllerState cs = s.controller().state();
+        cs == ControllerState::fault || cs == ControllerState::stopped) {
+      std::cerr << "swingspin demo: during the wait before " << pm.move.where << ": "
+                << s.halt_text() << "\n";
+      return 1;
+    }
     auto m = run(pm);
     if (!m) {
       std::cerr << "swingspin demo: " << pm.move.where << ": " << m.error().message << "\n";

@@ -306,6 +306,13 @@ int run_drive(const DriveOptions& options) {
                   "stopped by Ctrl-C before " + t.label + " (the rig holds where it is)",
                   ErrorCode::invalid_state);
     }
+    if (const ControllerState cs = s.controller().state();
+        cs == ControllerState::fault || cs == ControllerState::stopped) {
+      return fail(options, 1,
+                  std::string(t.wait_before_s > 0.0 ? "during the wait before " : "before ") +
+                      t.label + ": " + s.halt_text(),
+                  ErrorCode::io);
+    }
     if (!options.json) {
       std::printf("\n%s  (%s)\n", t.label.c_str(), std::string(to_string(t.mode)).c_str());
     }

@@ -9,7 +9,8 @@
 #  - a move with a large joint travel for a small turn is announced before
 #    it starts;
 #  - --json errors are an object on stdout; --sequence - reads stdin;
-#  - the demo run twice in a row over a port gives the same conclusion.
+#  - the demo run twice in a row over a port gives the same conclusion;
+#  - a lost link is reported in plain words, with where and how to go on.
 #
 #   bash tests/apps/lesson_e2e.sh /path/to/swingspin /path/to/repo
 #
@@ -216,6 +217,34 @@ if wait_until 60 test -e "$links/dynamixel"; then
   sim_pid=
 else
   fail "swingspin sim did not make its links" "$tmp/sim.out"
+fi
+
+# --- a lost link, in plain words --------------------------------------------------
+# The device goes away (swingspin sim ends) during the wait after the first
+# move: drive says it lost the link, where, that the arm holds, and how to
+# go on. Synchronised on the move event; the timeout guards a hang only.
+links=$tmp/sim_lost
+"$bin" sim --rig "$rig_dxl" --link-dir "$links" --duration 600 > "$tmp/sim_lost.out" 2>&1 &
+sim_pid=$!
+if wait_until 60 test -e "$links/dynamixel"; then
+  printf 'isb 0 30 0\nwait 3600\nisb 0 60 0\n' > "$tmp/lost.seq"
+  timeout 120 "$bin" drive --json --rig "$rig_dxl" --port "$links/dynamixel" --sequence "$tmp/lost.seq" \
+    > "$tmp/lost.out" 2> "$tmp/lost.err" &
+  drive_pid=$!
+  wait_until 120 grep -q '"event":"move"' "$tmp/lost.out"
+  kill -INT "$sim_pid" 2> /dev/null
+  wait "$sim_pid" 2> /dev/null
+  sim_pid=
+  wait "$drive_pid" && code=0 || code=$?
+  if ((code == 1)) && grep -q 'during the wait before line 3: isb 0 60 0: lost the link to the Dynamixel bus on' "$tmp/lost.err" &&
+    grep -q 'the arm holds where it was. To go on, check its cable, port and power' "$tmp/lost.err" &&
+    jq -s -e 'map(select(.event == "error")) | length == 1' "$tmp/lost.out" > /dev/null; then
+    pass "a lost link during a wait is reported in plain words, with where and how to go on"
+  else
+    fail "a lost link during a wait is reported in plain words (exit $code)" "$tmp/lost.err"
+  fi
+else
+  fail "swingspin sim did not make its links" "$tmp/sim_lost.out"
 fi
 
 printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"

@@ -387,10 +387,47 @@ Status RigSession::load(Plan plan) {
   // Not moving: the controller holds no pointer into plan_ now.
   plan_.emplace(std::move(plan));
   if (!controller_->load_plan(&*plan_)) {
+    if (controller_->state() == ControllerState::fault) {
+      return Error{ErrorCode::io, "before the move started: " + halt_text()};
+    }
     return Error{ErrorCode::out_of_range, std::string("the controller refused the plan (") +
                                               std::string(to_string(controller_->fault())) + ")"};
   }
   return {};
+}
+
+std::string RigSession::halt_text() const {
+  const std::string fault_name(to_string(controller_->fault()));
+  const std::string details = sim_ ? "controller: " + fault_name
+                                   : "controller: " + fault_name + "; " + description_ + ": " +
+                                         std::string(to_string(hw_.bus->state())) + ", " +
+                                         std::string(to_string(hw_.bus->fault()));
+  const std::string holds = hw_.power ? "the arm holds where it was as far as the unpowered "
+                                        "servos let it (their power is cut)"
+                                      : "the arm holds where it was";
+  const std::string again =
+      "run the command again: a new run measures where the arm stands and starts from there";
+  if (controller_->state() == ControllerState::stopped) {
+    if (stop_requested()) {
+      return "stopped by Ctrl-C; " + holds + ". To go on, " + again + " (" + details + ")";
+    }
+    return "stopped: the e-stop was pressed (the stop latched); " + holds +
+           ". To go on, release the e-stop, then " + again + " (" + details + ")";
+  }
+  if (!sim_ && (hw_.bus->state() == DeviceState::reconnecting ||
+                hw_.bus->fault() == DeviceFault::link_lost)) {
+    return "lost the link to the " + description_ + "; " + holds +
+           ". To go on, check its cable, port and power, then " + again + " (" + details + ")";
+  }
+  if (!sim_ && hw_.bus->state() == DeviceState::fault) {
+    return "the servo controller reported a fault (" + std::string(to_string(hw_.bus->fault())) +
+           "); " + holds +
+           ". To go on, look at the servos (overload, overheating, a blocked joint) and the "
+           "supply, then " +
+           again + " (" + details + ")";
+  }
+  return "the controller stopped on a fault (" + fault_name + "); " + holds + ". To go on, " +
+         again + " (" + details + ")";
 }
 
 Rotation RigSession::commanded_orientation() const noexcept {
@@ -460,20 +497,11 @@ Result<MoveResult> RigSession::execute(const Rotation& target,
                             s.phase, measured_orientation()});
     }
   }
-  if (controller_->state() == ControllerState::stopped) {
-    return Error{ErrorCode::out_of_range,
-                 "stopped: the e-stop latched (the rig holds where it was)"};
-  }
-  if (controller_->state() == ControllerState::fault) {
-    std::string why = std::string("the controller stopped on a fault: ") +
-                      std::string(to_string(controller_->fault()));
-    if (!sim_) {
-      why += " (" + description_ + ": " + std::string(to_string(hw_.bus->state())) + ", " +
-             std::string(to_string(hw_.bus->fault())) + ")";
-    }
+  if (controller_->state() == ControllerState::stopped ||
+      controller_->state() == ControllerState::fault) {
     return Error{controller_->fault() == ControlFault::bus_write_failed ? ErrorCode::io
                                                                         : ErrorCode::out_of_range,
-                 why};
+                 "during the move: " + halt_text()};
   }
   const bool feedback = sim_ || hw_.bus->has_position_feedback();
   const double deadline = time_s() + (feedback ? options_.settle_timeout_s : hobby_settle_s_);

@@ -108,6 +108,11 @@ class RigSession {
   /// more for rounding. Hobby servos report no position: there the
   /// reached pose is the command, within the same bound.
   [[nodiscard]] double settle_tolerance_rad() const noexcept;
+  /// After a stop or a fault, in plain words: what happened (Ctrl-C, the
+  /// e-stop, a lost link to the controller, a device fault), that the arm
+  /// holds where it was, and how to go on; the controller's and the bus's
+  /// own names of it in parentheses.
+  [[nodiscard]] std::string halt_text() const;
   /// The deadband settled() allows joint `joint` (0..2; rad, joint terms).
   [[nodiscard]] double deadband_rad(std::size_t joint) const noexcept;
   /// Moves the joints straight (in joint space) to exactly `target_rad`,
