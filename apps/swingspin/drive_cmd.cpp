@@ -258,11 +258,10 @@ int run_drive(const DriveOptions& options) {
         pending_wait += st.wait_s;
         continue;
       }
-      lesson.push_back({st.target, st.mode,
-                        st.label.empty() ? format("line %zu: %s", st.line, st.text.c_str())
-                                         : format("%s (line %zu: %s)", st.label.c_str(), st.line,
-                                                  st.text.c_str()),
-                        format("%s:%zu", source.c_str(), st.line), pending_wait});
+      lesson.push_back(
+          {st.target, st.mode,
+           st.label.empty() ? format("line %zu: %s", st.line, st.text.c_str()) : st.label,
+           format("%s:%zu", source.c_str(), st.line), pending_wait});
       pending_wait = 0.0;
     }
   }

@@ -165,7 +165,7 @@ status=0
 printf 'label up\nisb 0 90 0\nwait 0.1\nhome\n' |
   timeout 60 "$bin" drive --json --sequence - > "$tmp/out" 2> "$tmp/err" || status=$?
 if ((status == 0)) && [[ $(grep -c '"event":"move"' "$tmp/out") == 2 ]] &&
-  near "$(jq -r 'select(.event == "move" and .label == "up (line 2: isb 0 90 0)") | .reached.isb.elevation_deg' "$tmp/out")" 90 1.5; then
+  near "$(jq -r 'select(.event == "move" and .label == "up") | .reached.isb.elevation_deg' "$tmp/out")" 90 1.5; then
   pass "drive --sequence - runs a sequence from standard input"
 else
   fail "drive --sequence - runs a sequence from standard input (exit $status)" "$tmp/err"
