@@ -1,6 +1,7 @@
 #include "demo_cmd.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <functional>
 #include <iostream>
@@ -219,7 +220,11 @@ int run_demo(const DemoOptions& options) {
       {last_move->target, PlanMode::swing_then_spin, "swing then spin to the end", "", 0.0});
   PlanOptions po;
   po.period_s = 1.0 / options.rate_hz;
+  const auto plan_w0 = std::chrono::steady_clock::now();
   auto planned = rig::plan_lesson(*rig, rig_path, s.controller().command_rad(), lesson, po);
+  // The wall time of the run counts the planning, done here for all moves.
+  const double plan_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - plan_w0).count();
   if (!planned) {
     std::cerr << "swingspin demo: " << planned.error().message << "\n";
     return 1;
@@ -387,7 +392,8 @@ int run_demo(const DemoOptions& options) {
   }
   const double agree_deg = rad_to_deg(direct->reached.angular_distance_rad(codman_end));
   const drivers::LoopStats st = s.loop_stats();
-  const double speedup = s.wall_s() > 0.0 ? s.time_s() / s.wall_s() : 0.0;
+  const double wall_s = s.wall_s() + plan_wall_s;
+  const double speedup = wall_s > 0.0 ? s.time_s() / wall_s : 0.0;
 
   if (options.json) {
     print_json(event("paradox", {{"long_axis_from_start_deg", axis_back_deg},
@@ -402,7 +408,7 @@ int run_demo(const DemoOptions& options) {
     print_json(d);
     json loop = loop_stats_json(st, s.paced());
     loop["rig_time_s"] = s.time_s();
-    loop["wall_time_s"] = s.wall_s();
+    loop["wall_time_s"] = wall_s;
     loop["speedup"] = speedup;
     print_json(event("loop", loop));
     keep_serving(view->get(), hold);
@@ -436,7 +442,7 @@ int run_demo(const DemoOptions& options) {
       "s (%.0fx real time)\n",
       static_cast<unsigned long long>(st.ticks), options.rate_hz,
       static_cast<unsigned long long>(st.overruns), loop_stats_text(st, s.paced()).c_str(),
-      s.time_s(), s.wall_s(), speedup);
+      s.time_s(), wall_s, speedup);
   if (*view != nullptr) {
     std::printf("\nThe browser view stays at %s; Ctrl-C quits.\n", (*view)->url().c_str());
     std::fflush(stdout);
