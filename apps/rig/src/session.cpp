@@ -269,6 +269,20 @@ void RigSession::run_ticks(std::size_t n) {
   });
 }
 
+double RigSession::deadband_rad(std::size_t joint) const noexcept {
+  // The sim's own deadband; on hardware with feedback, 2 units (counts).
+  const double deadband_units = sim_ ? sim_->bus().config().servos[joint].deadband_units : 2.0;
+  return deadband_units / std::abs(rig_.joints[joint].servo.units_per_rad);
+}
+
+double RigSession::settle_tolerance_rad() const noexcept {
+  double sum = 1e-6;
+  for (std::size_t i = 0; i < 3; ++i) {
+    sum += deadband_rad(i);
+  }
+  return sum;
+}
+
 bool RigSession::settled() noexcept {
   if (!sim_ && !hw_.bus->has_position_feedback()) {
     return false;  // no feedback: move_to waits hobby_settle_s_ instead
@@ -277,10 +291,7 @@ bool RigSession::settled() noexcept {
   const JointAngles& cmd = controller_->command_rad();
   for (std::size_t i = 0; i < 3; ++i) {
     // Within the servo's deadband (in joint terms) of the command.
-    // The sim's own deadband; on hardware with feedback, 2 units (counts).
-    const double deadband_units = sim_ ? sim_->bus().config().servos[i].deadband_units : 2.0;
-    const double deadband_rad = deadband_units / rig_.joints[i].servo.units_per_rad;
-    if (std::abs(actual[i] - cmd[i]) > deadband_rad + 1e-9) {
+    if (std::abs(actual[i] - cmd[i]) > deadband_rad(i) + 1e-9) {
       return false;
     }
   }
@@ -302,6 +313,31 @@ Result<MoveResult> RigSession::move_to_timed(
     return st.error();
   }
   return execute(target, progress);
+}
+
+Result<MoveResult> RigSession::run_plan(const Plan& plan,
+                                        const std::function<void(const MoveProgress&)>& progress) {
+  const auto w0 = std::chrono::steady_clock::now();
+  Result<MoveResult> result = Error{ErrorCode::out_of_range, "not run"};
+  const JointAngles& from = plan.at_tick(0).angles_rad;
+  const JointAngles& cmd = controller_->command_rad();
+  bool here = true;
+  for (std::size_t i = 0; i < 3; ++i) {
+    here = here && std::abs(from[i] - cmd[i]) <= 1e-6;
+  }
+  if (controller_->state() == ControllerState::moving) {
+    result = Error{ErrorCode::invalid_state, "still moving: the last move has not ended"};
+  } else if (!here) {
+    result = Error{ErrorCode::invalid_state,
+                   "the rig is not where this move was planned to start (it was moved since "
+                   "the lesson was checked): nothing moved"};
+  } else if (Status loaded = load(plan); !loaded) {
+    result = loaded.error();
+  } else {
+    result = execute(plan.target(), progress);
+  }
+  wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  return result;
 }
 
 Result<MoveResult> RigSession::move_joints(
@@ -351,10 +387,47 @@ Status RigSession::load(Plan plan) {
   // Not moving: the controller holds no pointer into plan_ now.
   plan_.emplace(std::move(plan));
   if (!controller_->load_plan(&*plan_)) {
+    if (controller_->state() == ControllerState::fault) {
+      return Error{ErrorCode::io, "before the move started: " + halt_text()};
+    }
     return Error{ErrorCode::out_of_range, std::string("the controller refused the plan (") +
                                               std::string(to_string(controller_->fault())) + ")"};
   }
   return {};
+}
+
+std::string RigSession::halt_text() const {
+  const std::string fault_name(to_string(controller_->fault()));
+  const std::string details = sim_ ? "controller: " + fault_name
+                                   : "controller: " + fault_name + "; " + description_ + ": " +
+                                         std::string(to_string(hw_.bus->state())) + ", " +
+                                         std::string(to_string(hw_.bus->fault()));
+  const std::string holds = hw_.power ? "the arm holds where it was as far as the unpowered "
+                                        "servos let it (their power is cut)"
+                                      : "the arm holds where it was";
+  const std::string again =
+      "run the command again: a new run measures where the arm stands and starts from there";
+  if (controller_->state() == ControllerState::stopped) {
+    if (stop_requested()) {
+      return "stopped by Ctrl-C; " + holds + ". To go on, " + again + " (" + details + ")";
+    }
+    return "stopped: the e-stop was pressed (the stop latched); " + holds +
+           ". To go on, release the e-stop, then " + again + " (" + details + ")";
+  }
+  if (!sim_ && (hw_.bus->state() == DeviceState::reconnecting ||
+                hw_.bus->fault() == DeviceFault::link_lost)) {
+    return "lost the link to the " + description_ + "; " + holds +
+           ". To go on, check its cable, port and power, then " + again + " (" + details + ")";
+  }
+  if (!sim_ && hw_.bus->state() == DeviceState::fault) {
+    return "the servo controller reported a fault (" + std::string(to_string(hw_.bus->fault())) +
+           "); " + holds +
+           ". To go on, look at the servos (overload, overheating, a blocked joint) and the "
+           "supply, then " +
+           again + " (" + details + ")";
+  }
+  return "the controller stopped on a fault (" + fault_name + "); " + holds + ". To go on, " +
+         again + " (" + details + ")";
 }
 
 Rotation RigSession::commanded_orientation() const noexcept {
@@ -374,6 +447,7 @@ Result<MoveResult> RigSession::execute(const Rotation& target,
   r.target = target;
   r.plan_duration_s = plan->duration_s();
   r.swing_spin = plan->swing_spin();
+  r.commanded_peak_speed_rad_s = plan->peak_speed_rad_s();
   const double t0 = time_s();
   const double dt = 1.0 / options_.rate_hz;
   // Progress progress_hz times a second of rig time, between bursts of ticks.
@@ -423,20 +497,11 @@ Result<MoveResult> RigSession::execute(const Rotation& target,
                             s.phase, measured_orientation()});
     }
   }
-  if (controller_->state() == ControllerState::stopped) {
-    return Error{ErrorCode::out_of_range,
-                 "stopped: the e-stop latched (the rig holds where it was)"};
-  }
-  if (controller_->state() == ControllerState::fault) {
-    std::string why = std::string("the controller stopped on a fault: ") +
-                      std::string(to_string(controller_->fault()));
-    if (!sim_) {
-      why += " (" + description_ + ": " + std::string(to_string(hw_.bus->state())) + ", " +
-             std::string(to_string(hw_.bus->fault())) + ")";
-    }
+  if (controller_->state() == ControllerState::stopped ||
+      controller_->state() == ControllerState::fault) {
     return Error{controller_->fault() == ControlFault::bus_write_failed ? ErrorCode::io
                                                                         : ErrorCode::out_of_range,
-                 why};
+                 "during the move: " + halt_text()};
   }
   const bool feedback = sim_ || hw_.bus->has_position_feedback();
   const double deadline = time_s() + (feedback ? options_.settle_timeout_s : hobby_settle_s_);
