@@ -48,6 +48,7 @@ add_subdirectory(web)
 add_subdirectory(integration)
 add_subdirectory(file_formats)
 add_subdirectory(fuzz)
+add_subdirectory(python)      # unittest with Debian's python3: replay's exports, the module
 
 # The installed package used by a program outside the build (tests/consumer):
 # cmake --install into a staging prefix, a consumer project built against it

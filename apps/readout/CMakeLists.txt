@@ -5,7 +5,8 @@ find_package(tomlplusplus REQUIRED)
 
 add_library(swingspin_readout_io STATIC
   src/calibration_file.cpp
-  src/recording.cpp)
+  src/recording.cpp
+  src/recording_export.cpp)
 add_library(swingspin::readout_io ALIAS swingspin_readout_io)
 target_include_directories(swingspin_readout_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -34,7 +34,12 @@ struct ReplayOptions {
   bool json = false;
   double speed = 1.0;  ///< times the recorded pace; 0: as fast as it goes
   double rate_hz = 30.0;
-  WebOptions web;  ///< --web: the browser view
+  WebOptions web;              ///< --web: the browser view
+  bool web_start_now = false;  ///< --web-start-now: do not wait for a page
+  bool strict = false;         ///< --strict: a defect in the recording is an error
+  std::string export_sto;      ///< --export-sto: OpenSense orientations
+  std::string export_mot;      ///< --export-mot: the angles as an OpenSim motion
+  std::string plot_svg;        ///< --plot: an SVG plot
 };
 
 /// Registers `readout` on `app` (filling `options` when parsed); the caller
@@ -48,8 +53,15 @@ int run_readout(const ReadoutOptions& options);
 
 CLI::App* add_replay_command(CLI::App& app, ReplayOptions& options);
 /// Exit status: 0 at the end of the recording (a cut-short last row is
-/// skipped with a warning on stderr), 1 for a file that cannot be read or
-/// parsed, 2 for bad options.
+/// skipped with a warning on stderr, as are time going backwards and
+/// recorded angles that disagree with the recomputed ones), 1 for a file
+/// that cannot be read or parsed or an export that cannot be written, 2 for
+/// bad options, 3 with --strict when the recording has a defect (the
+/// warnings say which lines; nothing is played or written). With
+/// --export-sto, --export-mot or --plot it writes those files and exits
+/// without playing. With --web it waits for a page (unless
+/// --web-start-now) and, after the end, keeps serving the last pose until
+/// Ctrl-C.
 int run_replay(const ReplayOptions& options);
 
 }  // namespace swingspin::app

@@ -546,6 +546,7 @@ Result<Recording> parse_recording(std::string_view text, const std::string& sour
     if (!row) {
       return row.error();
     }
+    row->line = line_no;
     out.rows.push_back(*row);
   }
   if (!seen_magic) {

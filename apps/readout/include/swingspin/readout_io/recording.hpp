@@ -83,6 +83,9 @@ struct RecordingRow {
   /// The raw sample (its t_s is not written: the row's is).
   std::optional<RawImuSample> raw;
   std::optional<RecordedAngles> angles;
+  /// The file line the row was read from (1-based); 0 for a row not read
+  /// from a file. The writer ignores it.
+  std::size_t line = 0;
 };
 
 struct RecordingHeader {
