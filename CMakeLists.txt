@@ -10,6 +10,8 @@ option(SWINGSPIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 option(SWINGSPIN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SWINGSPIN_BUILD_BENCHMARKS "Build the Google Benchmark programs (not part of the tests)" ON)
 option(SWINGSPIN_LINT_TESTS "Register the format and clang-tidy checks as tests" ON)
+option(SWINGSPIN_PYTHON
+  "Build the Python module swingspin (apps/python; Debian's python3, pybind11, numpy)" ON)
 option(SWINGSPIN_FUZZ
   "Build the libFuzzer targets of tests/fuzz (clang; every target instrumented for coverage)" OFF)
 if(SWINGSPIN_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

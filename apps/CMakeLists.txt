@@ -8,3 +8,6 @@ add_subdirectory(json)      # swingspin::json: the JSON encoder of the core's ty
 add_subdirectory(web)       # swingspin::web: the browser view (server and page)
 add_subdirectory(rig)       # swingspin::rig: sessions, sample sources, loop, calibration
 add_subdirectory(swingspin) # the command line: swingspin::frames_cli, swingspin::cli, swingspin
+if(SWINGSPIN_PYTHON)
+  add_subdirectory(python)  # swingspin::python: the Python module `swingspin`
+endif()
