@@ -60,13 +60,13 @@ int write_exports(const ReplayOptions& o, const readout_io::Recording& recording
                  readouts.size());
     return true;
   };
-  const std::string title =
-      name + (recording.header.source.empty() ? "" : " (" + recording.header.source + ")");
   const bool ok =
       write(o.export_sto,
             o.export_sto.empty() ? "" : readout_io::opensense_orientations(recording)) &&
       write(o.export_mot, o.export_mot.empty() ? "" : readout_io::motion_file(readouts, name)) &&
-      write(o.plot_svg, o.plot_svg.empty() ? "" : readout_io::svg_plot(readouts, title));
+      write(o.plot_svg, o.plot_svg.empty()
+                            ? ""
+                            : readout_io::svg_plot(readouts, name, recording.header.source));
   return ok ? 0 : 1;
 }
 

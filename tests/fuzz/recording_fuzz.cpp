@@ -1,13 +1,17 @@
 // Recordings (recording.hpp) from any text: an error names the source and
 // a line; a recording that parses has unit quaternions (to 1e-6, as the
 // reader allows, renormalised) and finite values everywhere, and its
-// warnings name the source.
+// warnings name the source. What replay makes of it (recording_export.hpp:
+// the checks, the OpenSense and OpenSim files, the SVG plot) is made from
+// any recording that parses: warnings that name the source, files without
+// a non-finite number, a plot that closes its root element.
 #include <cmath>
 #include <cstdint>
 #include <string>
 
 #include "fuzz_input.hpp"
 #include "swingspin/readout_io/recording.hpp"
+#include "swingspin/readout_io/recording_export.hpp"
 
 namespace rio = swingspin::readout_io;
 
@@ -50,5 +54,24 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                  "angles");
     }
   }
+  swingspin::ReadoutPipeline pipeline;
+  if (rec->header.mounting) {
+    pipeline.set_mounting(*rec->header.mounting);
+  }
+  const auto readouts = rio::replay_readouts(*rec, pipeline);
+  FUZZ_CHECK(readouts.size() == rec->rows.size(), "%zu readouts of %zu rows", readouts.size(),
+             rec->rows.size());
+  for (const std::string& w : rio::check_recording(*rec, readouts, source)) {
+    FUZZ_CHECK(w.rfind(source + ":", 0) == 0, "check without its place: %s", w.c_str());
+  }
+  for (const std::string& out :
+       {rio::opensense_orientations(*rec), rio::motion_file(readouts, source)}) {
+    FUZZ_CHECK(out.find("nan") == std::string::npos && out.find("inf") == std::string::npos,
+               "a non-finite number in an export");
+  }
+  const std::string svg = rio::svg_plot(readouts, source, rec->header.source);
+  FUZZ_CHECK(svg.size() >= 7 && svg.compare(svg.size() - 7, 7, "</svg>\n") == 0,
+             "the plot does not end with </svg>");
+  FUZZ_CHECK(svg.find("nan") == std::string::npos, "a non-finite number in the plot");
   return 0;
 }

@@ -43,10 +43,65 @@ double mean_rate_hz(const Recording& r) {
   return span > 0.0 ? static_cast<double>(r.rows.size() - 1) / span : 0.0;
 }
 
+// The length of the UTF-8 sequence at s[i] (1..4), or 0 when the bytes
+// there are not one (a stray continuation byte, a cut sequence, an
+// overlong or surrogate form is 0 too; XML text must be well-formed UTF-8).
+std::size_t utf8_length(const std::string& s, std::size_t i) {
+  const auto b0 = static_cast<unsigned char>(s[i]);
+  std::size_t n = 0;
+  unsigned min = 0;
+  if (b0 < 0x80U) {
+    return 1;
+  }
+  if ((b0 & 0xE0U) == 0xC0U) {
+    n = 2;
+    min = 0x80U;
+  } else if ((b0 & 0xF0U) == 0xE0U) {
+    n = 3;
+    min = 0x800U;
+  } else if ((b0 & 0xF8U) == 0xF0U) {
+    n = 4;
+    min = 0x10000U;
+  } else {
+    return 0;
+  }
+  if (i + n > s.size()) {
+    return 0;
+  }
+  unsigned cp = b0 & (0x7FU >> n);
+  for (std::size_t k = 1; k < n; ++k) {
+    const auto b = static_cast<unsigned char>(s[i + k]);
+    if ((b & 0xC0U) != 0x80U) {
+      return 0;
+    }
+    cp = (cp << 6U) | (b & 0x3FU);
+  }
+  if (cp < min || cp > 0x10FFFFU || (cp >= 0xD800U && cp <= 0xDFFFU) || cp == 0xFFFEU ||
+      cp == 0xFFFFU) {
+    return 0;
+  }
+  return n;
+}
+
+// Text for an XML element or attribute: the five specials escaped, control
+// characters and bytes that are not UTF-8 as '?'.
 std::string xml_escape(const std::string& s) {
   std::string out;
   out.reserve(s.size());
-  for (const char c : s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const char c = s[i];
+    const std::size_t n = utf8_length(s, i);
+    if (n == 0) {
+      out += '?';
+      ++i;
+      continue;
+    }
+    if (n > 1) {
+      out.append(s, i, n);
+      i += n;
+      continue;
+    }
+    ++i;
     switch (c) {
       case '&':
         out += "&amp;";
@@ -61,8 +116,7 @@ std::string xml_escape(const std::string& s) {
         out += "&quot;";
         break;
       default:
-        // Control characters are not allowed in XML 1.0 text.
-        if (static_cast<unsigned char>(c) < 0x20U && c != '\t' && c != '\n') {
+        if (static_cast<unsigned char>(c) < 0x20U || c == 0x7F) {
           out += '?';
         } else {
           out += c;
@@ -448,7 +502,8 @@ std::string motion_file(const std::vector<AnatomicalReadout>& readouts, const st
   return out;
 }
 
-std::string svg_plot(const std::vector<AnatomicalReadout>& readouts, const std::string& title) {
+std::string svg_plot(const std::vector<AnatomicalReadout>& readouts, const std::string& title,
+                     const std::string& subtitle) {
   constexpr double kHeight = 1250.0;
   Svg svg;
   svg.add("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -456,7 +511,22 @@ std::string svg_plot(const std::vector<AnatomicalReadout>& readouts, const std::
           fixed(kHeight, 0) + "\" viewBox=\"0 0 " + fixed(kWidth, 0) + " " + fixed(kHeight, 0) +
           "\" font-family=\"DejaVu Sans, sans-serif\" font-size=\"12\">\n");
   svg.add("<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
-  svg.label(kWidth / 2.0, 26.0, "middle", title, "font-size=\"16\" font-weight=\"bold\"");
+  svg.label(kWidth / 2.0, 22.0, "middle", title, "font-size=\"16\" font-weight=\"bold\"");
+  if (!subtitle.empty()) {
+    constexpr std::size_t kMaxSubtitle = 120;
+    std::string cut = subtitle;
+    if (cut.size() > kMaxSubtitle) {
+      cut.resize(kMaxSubtitle);
+      while (!cut.empty() && (static_cast<unsigned char>(cut.back()) & 0xC0U) == 0x80U) {
+        cut.pop_back();  // not inside a UTF-8 sequence
+      }
+      if (!cut.empty() && static_cast<unsigned char>(cut.back()) >= 0xC0U) {
+        cut.pop_back();
+      }
+      cut += "...";
+    }
+    svg.label(kWidth / 2.0, 40.0, "middle", cut, "font-size=\"11\" fill=\"#444\"");
+  }
   if (!readouts.empty()) {
     time_panel(svg, readouts,
                {{"plane_deg", "plane of elevation", "#1f77b4", plane_deg, true},

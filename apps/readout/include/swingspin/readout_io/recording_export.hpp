@@ -69,8 +69,10 @@ std::string opensense_orientations(const Recording& recording);
 std::string motion_file(const std::vector<AnatomicalReadout>& readouts, const std::string& name);
 
 /// The plot of `readouts` (svg_plot's layout above); `title` is shown at
-/// the top (XML-escaped here).
-std::string svg_plot(const std::vector<AnatomicalReadout>& readouts, const std::string& title);
+/// the top and `subtitle` (e.g. the recording's source) below it, smaller
+/// (both XML-escaped here; a subtitle over 120 characters is cut with "...").
+std::string svg_plot(const std::vector<AnatomicalReadout>& readouts, const std::string& title,
+                     const std::string& subtitle = "");
 
 /// Writes `text` to `path` (created or truncated). io, naming the path and
 /// what failed.
