@@ -344,7 +344,10 @@ class Module(unittest.TestCase):
             one = swingspin.readout(q[i])
             for k in ("plane_deg", "elevation_deg", "axial_deg", "swing_deg"):
                 self.assertEqual(all_at_once[k][i], one[k][0])
-            self.assertEqual(all_at_once["elevation_deg"][i], swingspin.Rotation(*q[i]).isb()[1])
+            # The ISB angles alone (another function of the core): the same
+            # to rounding.
+            self.assertAlmostEqual(all_at_once["elevation_deg"][i],
+                                   swingspin.Rotation(*q[i]).isb()[1], places=10)
 
 
 class ReadmeExample(unittest.TestCase):

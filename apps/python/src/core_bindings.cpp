@@ -1,6 +1,7 @@
 // The core: rotations, the essay's operations (as `swingspin frames` does
 // them: the same requests, answers and messages), and the readouts of
 // arrays of quaternions, looped in C++.
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -129,6 +130,14 @@ void bind_core(py::module_& m) {
                        "A rotation, as a unit quaternion w, x, y, z. R * v turns a vector by "
                        "Euler's formula R v R^-1; R2 * R1 is R1 then R2.")
       .def(py::init([](double w, double x, double y, double z) {
+             // Unit to rounding: kept to the bit (as the arrays are);
+             // otherwise normalised, or refused, as `frames` does.
+             const std::array<double, 4> q{w, x, y, z};
+             const QuaternionRows one{q.data(), 1, true};
+             const double norm = std::sqrt(w * w + x * x + y * y + z * z);
+             if (std::abs(norm - 1.0) <= 4.0 * std::numeric_limits<double>::epsilon()) {
+               return rotation_row(one, 0, "rotation");
+             }
              return rotation_of(json{{"quaternion", {w, x, y, z}}});
            }),
            py::arg("w"), py::arg("x"), py::arg("y"), py::arg("z"),
