@@ -67,6 +67,10 @@ py::array_t<double> to_array(const std::array<double, 4>& wxyz);
 py::array_t<double> new_array(py::ssize_t rows, py::ssize_t cols);
 py::array_t<double> new_array(py::ssize_t rows);
 
+/// The rig file used when none is given: $SWINGSPIN_RIG, the one installed
+/// beside the module, else the command line's default.
+std::string default_rig_file();
+
 void bind_core(py::module_& m);
 void bind_recordings(py::module_& m);
 void bind_rig(py::module_& m);

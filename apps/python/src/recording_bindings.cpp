@@ -81,8 +81,7 @@ PyRecording read(const std::string& path) {
 std::vector<AnatomicalReadout> replayed(const PyRecording& r, const std::string& rig_path) {
   std::optional<RigDescription> rig;
   if (rig::replay_needs_rig(r.recording.header)) {
-    rig = value_or_raise(
-        rigfile::load_rig_file(rig_path.empty() ? rigfile::default_rig_path() : rig_path));
+    rig = value_or_raise(rigfile::load_rig_file(rig_path.empty() ? default_rig_file() : rig_path));
   }
   const bool thorax =
       !r.recording.rows.empty() && r.recording.rows.front().q_world_thorax_imu.has_value();

@@ -1,6 +1,10 @@
 // A simulated rig session through the rig library (swingspin::rig), as
 // `swingspin drive` opens one without --port: move to ISB targets or run a
 // sequence file, and read the pose the simulated sensor measures.
+#include <dlfcn.h>
+
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -20,10 +24,37 @@ namespace {
 using rig::MoveResult;
 using rig::RigSession;
 
+}  // namespace
+
+// The default rig file: $SWINGSPIN_RIG, else the one installed beside the
+// module (PREFIX/share/swingspin/rigs, the module being in
+// PREFIX/lib/pythonX/...-packages), else the command line's default (the
+// source tree's, for the module in the build tree).
+std::string default_rig_file() {
+  if (const char* env = std::getenv("SWINGSPIN_RIG"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  static const int anchor = 0;  // an address inside the module
+  Dl_info info{};
+  if (dladdr(&anchor, &info) != 0 && info.dli_fname != nullptr) {
+    const std::filesystem::path module(info.dli_fname);
+    const std::filesystem::path installed = module.parent_path().parent_path().parent_path() /
+                                            ".." / "share" / "swingspin" / "rigs" /
+                                            "gimbal_yxy.toml";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(installed, ec)) {
+      return installed.lexically_normal().string();
+    }
+  }
+  return rigfile::default_rig_path();
+}
+
+namespace {
+
 class SimulatedRig {
  public:
   explicit SimulatedRig(const std::string& rig_file)
-      : path_(rig_file.empty() ? rigfile::default_rig_path() : rig_file),
+      : path_(rig_file.empty() ? default_rig_file() : rig_file),
         rig_(value_or_raise(rigfile::load_rig_file(path_))),
         session_(value_or_raise(RigSession::open_simulated(rig_, rig::SessionOptions{}))) {}
 
