@@ -275,24 +275,24 @@ void time_panel(Svg& svg, const std::vector<AnatomicalReadout>& readouts,
 
   svg.add("<g id=\"" + id + "\">\n");
   svg.label((kLeft + kRight) / 2.0, top - 12.0, "middle", title, "font-weight=\"bold\"");
-  svg.add("<rect class=\"plot-area\" x=\"" + fixed(kLeft, 2) + "\" y=\"" + fixed(top, 2) +
+  svg.add(R"(<rect class="plot-area" x=")" + fixed(kLeft, 2) + "\" y=\"" + fixed(top, 2) +
           "\" width=\"" + fixed(kRight - kLeft, 2) + "\" height=\"" + fixed(bottom - top, 2) +
           "\" fill=\"none\" stroke=\"#444\"/>\n");
   for (const double v : yt) {
     const double y = py(v);
     svg.line(kLeft, y, kRight, y,
-             "class=\"ytick\" data-value=\"" + tick_label(v) + "\" stroke=\"#ddd\"");
+             R"(class="ytick" data-value=")" + tick_label(v) + R"(" stroke="#ddd")");
     svg.label(kLeft - 6.0, y + 4.0, "end", tick_label(v));
   }
   for (const double t : xt) {
     const double x = px(t);
     svg.line(x, top, x, bottom,
-             "class=\"xtick\" data-value=\"" + tick_label(t) + "\" stroke=\"#eee\"");
+             R"(class="xtick" data-value=")" + tick_label(t) + R"(" stroke="#eee")");
     svg.label(x, bottom + 16.0, "middle", tick_label(t));
   }
   svg.label((kLeft + kRight) / 2.0, bottom + 34.0, "middle", "time (s)");
-  svg.add("<text x=\"24\" y=\"" + fixed((top + bottom) / 2.0, 2) +
-          "\" text-anchor=\"middle\" transform=\"rotate(-90 24 " + fixed((top + bottom) / 2.0, 2) +
+  svg.add(R"(<text x="24" y=")" + fixed((top + bottom) / 2.0, 2) +
+          R"(" text-anchor="middle" transform="rotate(-90 24 )" + fixed((top + bottom) / 2.0, 2) +
           ")\">angle (deg)</text>\n");
   double legend_y = top + 14.0;
   for (const Series& s : series) {
@@ -314,10 +314,10 @@ void time_panel(Svg& svg, const std::vector<AnatomicalReadout>& readouts,
     if (!d.empty()) {
       d.pop_back();
     }
-    svg.add(std::string("<path class=\"series\" data-name=\"") + s.name + "\" d=\"" + d +
-            "\" fill=\"none\" stroke=\"" + s.colour + "\" stroke-width=\"1.5\"/>\n");
+    svg.add(std::string(R"(<path class="series" data-name=")") + s.name + "\" d=\"" + d +
+            R"(" fill="none" stroke=")" + s.colour + "\" stroke-width=\"1.5\"/>\n");
     svg.line(kRight + 16.0, legend_y - 4.0, kRight + 40.0, legend_y - 4.0,
-             std::string("stroke=\"") + s.colour + "\" stroke-width=\"3\"");
+             std::string("stroke=\"") + s.colour + R"(" stroke-width="3")");
     svg.label(kRight + 46.0, legend_y, "start", s.label);
     legend_y += 20.0;
   }
@@ -328,7 +328,7 @@ void globe_panel(Svg& svg, const std::vector<AnatomicalReadout>& readouts, doubl
   constexpr double kRadius = 190.0;
   const double cx = (kLeft + kRight) / 2.0;
   const double cy = top + 40.0 + kRadius;
-  svg.add("<g id=\"globe\" data-cx=\"" + fixed(cx, 2) + "\" data-cy=\"" + fixed(cy, 2) +
+  svg.add(R"(<g id="globe" data-cx=")" + fixed(cx, 2) + "\" data-cy=\"" + fixed(cy, 2) +
           "\" data-radius=\"" + fixed(kRadius, 2) + "\">\n");
   svg.label(cx, top + 8.0, "middle",
             "The elbow's path on the globe (centre: arm hanging; distance: elevation; "
@@ -336,7 +336,7 @@ void globe_panel(Svg& svg, const std::vector<AnatomicalReadout>& readouts, doubl
             "font-weight=\"bold\"");
   for (const double e : {45.0, 90.0, 135.0, 180.0}) {
     const double r = e / 180.0 * kRadius;
-    svg.add("<circle class=\"ring\" data-value=\"" + tick_label(e) + "\" cx=\"" + fixed(cx, 2) +
+    svg.add(R"(<circle class="ring" data-value=")" + tick_label(e) + "\" cx=\"" + fixed(cx, 2) +
             "\" cy=\"" + fixed(cy, 2) + "\" r=\"" + fixed(r, 2) +
             "\" fill=\"none\" stroke=\"#ccc\"/>\n");
     svg.label(cx + r * std::cos(std::numbers::pi / 4.0) + 3.0,
@@ -364,7 +364,7 @@ void globe_panel(Svg& svg, const std::vector<AnatomicalReadout>& readouts, doubl
   if (!d.empty()) {
     d.pop_back();
   }
-  svg.add("<path class=\"series\" data-name=\"elbow\" d=\"" + d +
+  svg.add(R"(<path class="series" data-name="elbow" d=")" + d +
           "\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"1.5\"/>\n");
   svg.add("</g>\n");
 }
@@ -507,11 +507,11 @@ std::string svg_plot(const std::vector<AnatomicalReadout>& readouts, const std::
   constexpr double kHeight = 1250.0;
   Svg svg;
   svg.add("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-  svg.add("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + fixed(kWidth, 0) + "\" height=\"" +
+  svg.add(R"(<svg xmlns="http://www.w3.org/2000/svg" width=")" + fixed(kWidth, 0) + "\" height=\"" +
           fixed(kHeight, 0) + "\" viewBox=\"0 0 " + fixed(kWidth, 0) + " " + fixed(kHeight, 0) +
           "\" font-family=\"DejaVu Sans, sans-serif\" font-size=\"12\">\n");
   svg.add("<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
-  svg.label(kWidth / 2.0, 22.0, "middle", title, "font-size=\"16\" font-weight=\"bold\"");
+  svg.label(kWidth / 2.0, 22.0, "middle", title, R"(font-size="16" font-weight="bold")");
   if (!subtitle.empty()) {
     constexpr std::size_t kMaxSubtitle = 120;
     std::string cut = subtitle;
@@ -525,7 +525,7 @@ std::string svg_plot(const std::vector<AnatomicalReadout>& readouts, const std::
       }
       cut += "...";
     }
-    svg.label(kWidth / 2.0, 40.0, "middle", cut, "font-size=\"11\" fill=\"#444\"");
+    svg.label(kWidth / 2.0, 40.0, "middle", cut, R"(font-size="11" fill="#444")");
   }
   if (!readouts.empty()) {
     time_panel(svg, readouts,
