@@ -1,9 +1,9 @@
 // `swingspin replay`: a recording of `readout --record` through the readout
 // again (readout_cmd.hpp declares it).
-#include <time.h>
 #include <unistd.h>
 
 #include <cstdio>
+#include <ctime>
 #include <optional>
 #include <string>
 #include <utility>
