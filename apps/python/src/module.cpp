@@ -29,7 +29,7 @@ void register_error(py::module_& m) {
 }
 
 void raise(const Error& e) {
-  py::object instance =
+  auto instance =
       py::reinterpret_steal<py::object>(PyObject_CallFunction(g_error, "s", e.message.c_str()));
   if (!instance) {
     throw py::error_already_set();
