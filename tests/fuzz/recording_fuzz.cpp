@@ -69,9 +69,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FUZZ_CHECK(out.find("nan") == std::string::npos && out.find("inf") == std::string::npos,
                "a non-finite number in an export");
   }
+  // The header's source (any text: it may say "nan") is the subtitle.
   const std::string svg = rio::svg_plot(readouts, source, rec->header.source);
   FUZZ_CHECK(svg.size() >= 7 && svg.compare(svg.size() - 7, 7, "</svg>\n") == 0,
              "the plot does not end with </svg>");
-  FUZZ_CHECK(svg.find("nan") == std::string::npos, "a non-finite number in the plot");
+  const std::string numbers = rio::svg_plot(readouts, source);
+  FUZZ_CHECK(numbers.find("nan") == std::string::npos && numbers.find("inf") == std::string::npos,
+             "a non-finite number in the plot");
   return 0;
 }
