@@ -331,9 +331,14 @@ void bind_core(py::module_& m) {
           options.q_thorax_humerus_reference = reference.cast<Rotation>();
         }
         const py::ssize_t n = rows.rows;
-        auto plane = new_array(n), elevation = new_array(n), axial = new_array(n),
-             swing = new_array(n), spin = new_array(n), globe_plane = new_array(n),
-             globe_elevation = new_array(n), helical = new_array(n);
+        auto plane = new_array(n);
+        auto elevation = new_array(n);
+        auto axial = new_array(n);
+        auto swing = new_array(n);
+        auto spin = new_array(n);
+        auto globe_plane = new_array(n);
+        auto globe_elevation = new_array(n);
+        auto helical = new_array(n);
         auto helical_axis = new_array(n, 3);
         auto canonical = new_array(n, 4);
         py::array_t<bool> spin_defined(n);

@@ -48,7 +48,7 @@ Rotation one_rotation(const py::handle& h, const std::string& what) {
 SensorMounting mounting_from(const py::dict& d) {
   SensorMounting m;
   for (const auto& [k, v] : d) {
-    const std::string key = py::str(k).cast<std::string>();
+    const auto key = py::str(k).cast<std::string>();
     const std::string what = "mounting." + key;
     if (key == "q_humerus_imu") {
       m.q_humerus_imu = one_rotation(v, what);
@@ -92,9 +92,14 @@ std::vector<AnatomicalReadout> replayed(const PyRecording& r, const std::string&
 
 py::dict readouts_dict(const std::vector<AnatomicalReadout>& rs) {
   const auto n = static_cast<py::ssize_t>(rs.size());
-  auto t = new_array(n), plane = new_array(n), elevation = new_array(n), axial = new_array(n),
-       swing = new_array(n), spin = new_array(n), globe_plane = new_array(n),
-       globe_elevation = new_array(n);
+  auto t = new_array(n);
+  auto plane = new_array(n);
+  auto elevation = new_array(n);
+  auto axial = new_array(n);
+  auto swing = new_array(n);
+  auto spin = new_array(n);
+  auto globe_plane = new_array(n);
+  auto globe_elevation = new_array(n);
   auto q = new_array(n, 4);
   py::array_t<bool> spin_defined(n);
   double* pt = t.mutable_data();
