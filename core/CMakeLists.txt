@@ -17,7 +17,8 @@ add_library(swingspin_core STATIC
   src/rotation.cpp
   src/seams.cpp
   src/segment_calibration.cpp
-  src/swing_spin.cpp)
+  src/swing_spin.cpp
+  src/tracking.cpp)
 add_library(swingspin::core ALIAS swingspin_core)
 target_include_directories(swingspin_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -14,6 +14,8 @@ add_library(swingspin_rig STATIC
   src/data.cpp
   src/device_common.cpp
   src/hid_source.cpp
+  src/mirror.cpp
+  src/mirror_loop.cpp
   src/motions.cpp
   src/readout.cpp
   src/replay_source.cpp

@@ -13,6 +13,7 @@
 #include "drive_cmd.hpp"
 #include "frames_cmd.hpp"
 #include "jog_cmd.hpp"
+#include "mirror_cmd.hpp"
 #include "readout_cmd.hpp"
 #include "sim_cmd.hpp"
 #include "swingspin/core/angles.hpp"
@@ -175,6 +176,8 @@ int main(int argc, char** argv) {
 
   swingspin::app::ReadoutOptions readout_options;
   CLI::App* readout = swingspin::app::add_readout_command(app, readout_options);
+  swingspin::app::MirrorCmdOptions mirror_options;
+  CLI::App* mirror = swingspin::app::add_mirror_command(app, mirror_options);
   swingspin::app::ReplayOptions replay_options;
   CLI::App* replay = swingspin::app::add_replay_command(app, replay_options);
   swingspin::app::CalibrateOptions calibrate_options;
@@ -209,6 +212,9 @@ int main(int argc, char** argv) {
   }
   if (readout->parsed()) {
     return swingspin::app::run_readout(readout_options);
+  }
+  if (mirror->parsed()) {
+    return swingspin::app::run_mirror(mirror_options);
   }
   if (replay->parsed()) {
     return swingspin::app::run_replay(replay_options);

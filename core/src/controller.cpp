@@ -125,6 +125,14 @@ bool Controller::load_plan(const Plan* plan) noexcept {
   return true;
 }
 
+bool Controller::stream_command(const JointAngles& angles_rad) noexcept {
+  if (state_ != ControllerState::idle || stop_latched_ || plan_ != nullptr) {
+    return false;
+  }
+  command_ = angles_rad;
+  return true;
+}
+
 void Controller::latch_fault(ControlFault f) noexcept {
   fault_ = f;
   state_ = ControllerState::fault;

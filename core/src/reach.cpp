@@ -7,78 +7,13 @@
 #include <string>
 #include <utility>
 
+#include "reach_detail.hpp"
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/rig.hpp"
 
 namespace swingspin {
+using namespace reach_detail;
 namespace {
-
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-/// The representative of angle (mod 2 pi) within [lo, hi] nearest to
-/// `near`, or nullopt when none lies within.
-std::optional<double> fit_to_limits(double angle, double lo, double hi, double near) noexcept {
-  std::optional<double> best;
-  for (int k = -3; k <= 3; ++k) {
-    const double a = angle + kTwoPi * k;
-    // A target on a limit may compute a rounding beyond it: within 1e-7 rad
-    // it is taken as on the limit (and clamped there).
-    if (a >= lo - 1e-7 && a <= hi + 1e-7) {
-      if (!best || std::abs(a - near) < std::abs(*best - near)) {
-        best = std::clamp(a, lo, hi);
-      }
-    }
-  }
-  return best;
-}
-
-double cost(const JointAngles& a, const JointAngles& b) noexcept {
-  double c = 0.0;
-  for (std::size_t i = 0; i < 3; ++i) {
-    c += (a[i] - b[i]) * (a[i] - b[i]);
-  }
-  return c;
-}
-
-struct Candidate {
-  JointAngles angles{};
-  double cost = kInf;
-};
-
-/// Best member of a singular family within the limits.
-Candidate best_in_family(const RigDescription& rig, const SingularFamily& f,
-                         const JointAngles& current) noexcept {
-  Candidate best;
-  const JointSpec& j1 = rig.joints[0];
-  const JointSpec& j3 = rig.joints[2];
-  const std::optional<double> t2 =
-      fit_to_limits(f.theta2_rad, rig.joints[1].min_rad, rig.joints[1].max_rad, current[1]);
-  if (!t2) {
-    return best;
-  }
-  for (int k = -3; k <= 3; ++k) {
-    // t3 = c - s t1 with c shifted by 2 pi k.
-    const double c = f.theta3_at_theta1_zero_rad + kTwoPi * k;
-    const double s = f.sign;
-    // t1 range that keeps t3 in [min3, max3].
-    double lo = s > 0 ? c - j3.max_rad : j3.min_rad - c;
-    double hi = s > 0 ? c - j3.min_rad : j3.max_rad - c;
-    lo = std::max(lo, j1.min_rad);
-    hi = std::min(hi, j1.max_rad);
-    if (lo > hi) {
-      continue;
-    }
-    // Minimise (t1 - a)^2 + (c - s t1 - b)^2.
-    const double t1 = std::clamp(0.5 * (current[0] + s * (c - current[2])), lo, hi);
-    const JointAngles a{t1, *t2, c - s * t1};
-    const double cst = cost(a, current);
-    if (cst < best.cost) {
-      best = {a, cst};
-    }
-  }
-  return best;
-}
 
 std::string format_deg(double angle_rad) {
   std::array<char, 32> buf{};
@@ -96,9 +31,6 @@ NearestReachable nearest_reachable(const RigDescription& rig, const Rotation& q_
       a[i] = std::clamp(a[i], rig.joints[i].min_rad, rig.joints[i].max_rad);
     }
     return a;
-  };
-  auto distance = [&](const JointAngles& a) {
-    return forward_kinematics(m, a).angular_distance_rad(q_thorax_humerus);
   };
   // Starting points: the seed and every IK solution, clamped.
   std::array<JointAngles, 4> starts{};
@@ -121,29 +53,7 @@ NearestReachable nearest_reachable(const RigDescription& rig, const Rotation& q_
   best.distance_rad = kInf;
   for (std::size_t s = 0; s < n; ++s) {
     JointAngles a = starts[s];
-    double d = distance(a);
-    // Projected coordinate descent with a shrinking step, bounded in work:
-    // along the valley of a singular family it would otherwise zig-zag for
-    // a long time for little gain.
-    int budget = 3000;
-    for (double step = 0.2; step > 1e-9 && budget > 0; step *= 0.5) {
-      bool improved = true;
-      while (improved && budget-- > 0) {
-        improved = false;
-        for (std::size_t i = 0; i < 3; ++i) {
-          for (const double dir : {1.0, -1.0}) {
-            JointAngles t = a;
-            t[i] = std::clamp(t[i] + dir * step, rig.joints[i].min_rad, rig.joints[i].max_rad);
-            const double dt = distance(t);
-            if (dt < d - 1e-15) {
-              a = t;
-              d = dt;
-              improved = true;
-            }
-          }
-        }
-      }
-    }
+    const double d = descend_to_nearest(rig, m, q_thorax_humerus, a, 0.2, 3000);
     if (d < best.distance_rad) {
       best = {a, forward_kinematics(m, a), d};
     }

@@ -32,6 +32,7 @@
 #include "support/allocation_counter.hpp"
 #include "swingspin/core/controller.hpp"
 #include "swingspin/core/planner.hpp"
+#include "swingspin/core/tracking.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
 #include "swingspin/sim/sim_rig.hpp"
 
@@ -52,6 +53,14 @@ static_assert(noexcept(std::declval<Clock&>().sleep_until(0.0)));
 static_assert(noexcept(std::declval<const Clock&>().now_s()));
 static_assert(noexcept(std::declval<sim::SimRig&>().advance(0.01)));
 static_assert(std::atomic<bool>::is_always_lock_free);
+// The mirror's tick path (core/tracking.hpp, Controller::stream_command).
+static_assert(noexcept(std::declval<Controller&>().stream_command(JointAngles{})));
+static_assert(noexcept(std::declval<OrientationTracker&>().set_target(Rotation::identity(), 0.01)));
+static_assert(noexcept(std::declval<OrientationTracker&>().step()));
+static_assert(noexcept(std::declval<OrientationTracker&>().hold()));
+static_assert(noexcept(track_ik(std::declval<const RigDescription&>(),
+                                std::declval<const Mechanism&>(), Rotation::identity(),
+                                JointAngles{})));
 
 constexpr double kPeriod = 0.01;
 
@@ -233,6 +242,49 @@ TEST(TickAllocation, RtLoopOverTheSimClockTickingTheControllerAllocatesNothing) 
   EXPECT_EQ(first_run + second_run, 5000U);
   EXPECT_GT(moving, 50U);
   EXPECT_EQ(loop.stats().ticks, 5000U);  // stats() may allocate: after the window
+}
+
+// The mirror's tick: a target sample (the tracking IK: in reach, near the
+// singular pose, out of reach), the tracking law's step, the streamed
+// command and the controller's tick, at 100 Hz and 1 kHz, through a hold and
+// an e-stop, allocate nothing.
+TEST(TickAllocation, TheMirrorTickAllocatesNothing) {
+  const RigDescription rig = load_rig(kGimbalRig);
+  for (const double period : {0.01, 0.001}) {
+    auto made = sim::SimRig::create(rig);
+    ASSERT_TRUE(made.has_value()) << made.error().message;
+    sim::SimRig& sim = **made;
+    Controller c(rig, sim.bus());
+    ASSERT_TRUE(c.start(sim.model().joint_angles_rad()).ok());
+    TrackingOptions to;
+    to.period_s = period;
+    OrientationTracker tracker(rig, to);
+    tracker.reset(c.command_rad());
+    const std::array<Rotation, 4> targets{isb_target(90, 90, 0), isb_target(30, 0.3, 0),
+                                          isb_target(175, 90, 0), isb_target(40, 60, 20)};
+    std::size_t streamed = 0;
+    std::size_t written = 0;
+    const std::size_t before = allocation_count();
+    for (int k = 0; k < 4000; ++k) {
+      if (k % 10 == 0) {
+        tracker.set_target(targets[static_cast<std::size_t>(k / 1000)], 10 * period);
+      }
+      if (k == 3500) {
+        tracker.hold();
+      }
+      if (k == 3900) {
+        c.request_stop();
+      }
+      streamed += c.stream_command(tracker.step()) ? 1U : 0U;
+      written += c.tick().wrote ? 1U : 0U;
+      sim.advance(period);
+    }
+    const std::size_t after = allocation_count();
+    EXPECT_EQ(after - before, 0U) << "period " << period;
+    EXPECT_EQ(streamed, 3900U);
+    EXPECT_EQ(written, 4000U);
+    EXPECT_EQ(c.state(), ControllerState::stopped);
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 swingspin_gtest(rig_tests
   calibration_test.cpp
   device_sources_test.cpp
+  mirror_test.cpp
   motions_test.cpp
   readout_test.cpp
   rig_sensor_test.cpp

@@ -68,6 +68,13 @@ class Controller {
   /// (and a latched plan_mismatch fault) otherwise, or when not idle.
   bool load_plan(const Plan* plan) noexcept;
 
+  /// Streams a command (the mirror's tracking law): while idle (no plan
+  /// running, no stop, no fault) the next tick writes `angles_rad`, after
+  /// the same checks as every command (finite, joint and servo limits: one
+  /// that fails latches the fault there). The caller keeps the command
+  /// within the joints' speed and acceleration limits (core/tracking.hpp).
+  /// False, nothing changed, in any other state. Real-time safe.
+  bool stream_command(const JointAngles& angles_rad) noexcept;
   /// One control period. Real-time safe.
   TickReport tick() noexcept;
 

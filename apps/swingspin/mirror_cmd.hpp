@@ -1,0 +1,43 @@
+// `swingspin mirror`: the model follows a sensor on a student's arm, live
+// (apps/rig mirror.hpp: the tracking law, the states; mirror_loop.hpp: the
+// loop). Options and printing only. The student's sensor as `readout` takes
+// it (--port / --hid / --bridge / --hardware; by default the simulated
+// student arm in process, moving through --motion); the model's servos as
+// `drive` drives them (the simulated rig in process by default,
+// --servo-port for a servo controller on a serial port, --hardware for the
+// rig file's [devices]). docs/MIRROR.md is the user's description.
+#pragma once
+
+#include <string>
+
+#include "swingspin/rig/backend.hpp"
+#include "swingspin/rig/source_options.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace swingspin::app {
+
+struct MirrorCmdOptions {
+  std::string rig_path;  ///< the model's rig file; empty: the default rig
+  rig::SourceOptions source;
+  std::string servo_port;  ///< the model's servo controller port
+  int servo_baud = 0;
+  std::string calibration_path;
+  bool json = false;
+  std::string record_path;
+  double rate_hz = 100.0;   ///< control loop
+  double report_hz = 10.0;  ///< terminal / JSON lines
+  double duration_s = 0.0;  ///< rig time; 0: until Ctrl-C
+  double long_gap_s = 1.0;
+  double lead_ms = 0.0;
+};
+
+CLI::App* add_mirror_command(CLI::App& app, MirrorCmdOptions& options);
+/// Exit status: 0 after the duration or Ctrl-C, 1 when a file or device
+/// fails (the message says which) or the e-stop or a fault ended it, 2 for
+/// options that conflict.
+int run_mirror(const MirrorCmdOptions& options);
+
+}  // namespace swingspin::app
