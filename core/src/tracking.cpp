@@ -244,7 +244,9 @@ const JointAngles& OrientationTracker::step() noexcept {
     const double ab = options_.brake_fraction * amax;
     const double vmax = j.max_speed_rad_s;
     const double feed = extrapolating ? rv_[i] : 0.0;
-    const double e = r_[i] - x_[i];
+    // What is left after the feed-forward's own step: the correction
+    // closes only that (else it would push by the extrapolated step twice).
+    const double e = r_[i] - x_[i] - feed * dt;
     double v_des = feed + std::copysign(correction_speed(ab, std::abs(e)), e);
     // Within the speed limit, and able to brake before the range ends.
     v_des = std::clamp(v_des, -vmax, vmax);

@@ -9,9 +9,10 @@ add_executable(swingspin_bench
   ahrs_bench.cpp
   core_bench.cpp
   frame_solve_bench.cpp
+  mirror_bench.cpp
   rig_bench.cpp)
 target_link_libraries(swingspin_bench PRIVATE
-  swingspin::core swingspin::sim swingspin::rigfile swingspin::sequence
+  swingspin::core swingspin::sim swingspin::rig swingspin::rigfile swingspin::sequence
   benchmark::benchmark_main)
 # rig_bench.cpp reads rigs/*.toml and sequences/codman.seq from the source tree.
 target_compile_definitions(swingspin_bench PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
