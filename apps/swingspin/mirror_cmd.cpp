@@ -14,6 +14,7 @@
 #include "report.hpp"
 #include "source_cli.hpp"
 #include "swingspin/core/angles.hpp"
+#include "swingspin/json/report_json.hpp"
 #include "swingspin/readout_io/calibration_file.hpp"
 #include "swingspin/readout_io/recording.hpp"
 #include "swingspin/rig/mirror.hpp"
@@ -249,16 +250,16 @@ int run_mirror(const MirrorCmdOptions& options) {
   }
   const rig::MirrorSummary& m = *result;
   if (options.json) {
-    nlohmann::json j = {{"event", "summary"},
-                        {"end", m.end_reason},
-                        {"ticks", m.ticks},
-                        {"samples", m.samples},
-                        {"duration_s", m.duration_s},
-                        {"rms_error_deg", rad_to_deg(m.rms_error_rad)},
-                        {"max_error_deg", rad_to_deg(m.max_error_rad)},
-                        {"clamped_reports", m.clamped_reports},
-                        {"holds", m.holds},
-                        {"loop", loop_stats_json(s.loop_stats(), s.paced())}};
+    nlohmann::json j = json::event_json("summary");
+    j.update({{"end", m.end_reason},
+              {"ticks", m.ticks},
+              {"samples", m.samples},
+              {"duration_s", m.duration_s},
+              {"rms_error_deg", rad_to_deg(m.rms_error_rad)},
+              {"max_error_deg", rad_to_deg(m.max_error_rad)},
+              {"clamped_reports", m.clamped_reports},
+              {"holds", m.holds},
+              {"loop", loop_stats_json(s.loop_stats(), s.paced())}});
     std::printf("%s\n", j.dump().c_str());
   } else {
     std::printf(

@@ -6,6 +6,7 @@
 
 #include "swingspin/core/angles.hpp"
 #include "swingspin/json/core_json.hpp"
+#include "swingspin/json/report_json.hpp"
 
 namespace swingspin::rig {
 namespace {
@@ -116,8 +117,8 @@ Result<MirrorSummary> run_mirror_loop(RigSession& session, Mirror& mirror, Sampl
 
 nlohmann::json mirror_json(const MirrorReport& r) {
   const MirrorStatus& s = r.status;
-  nlohmann::json j = {
-      {"event", "mirror"},
+  nlohmann::json j = json::event_json("mirror");
+  j.update({
       {"t_s", json::clean(s.t_s)},
       {"state", std::string(to_string(s.state))},
       {"hold_reason", std::string(to_string(s.hold_reason))},
@@ -128,7 +129,7 @@ nlohmann::json mirror_json(const MirrorReport& r) {
       {"error_deg", optional_number(s.error_rad, rad_to_deg(1.0))},
       {"lag_s", optional_number(s.lag_s)},
       {"age_s", optional_number(s.age_s)},
-  };
+  });
   j["student"] = r.student ? arm_json(*r.student) : nlohmann::json(nullptr);
   nlohmann::json model = arm_json(r.model);
   model["joints_deg"] = {json::clean(rad_to_deg(s.command_rad[0])),
