@@ -20,6 +20,9 @@
 
 #include "swingspin/core/angles.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
+#include "swingspin/rig/backend.hpp"
+#include "swingspin/rig/motions.hpp"
+#include "swingspin/rig/session.hpp"
 #include "swingspin/rig/sim_devices.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
 
@@ -184,6 +187,16 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
       ->check(CLI::Range(0.0, 3600.0));
   sim->add_option("--duration", options.duration_s, "Stop after this many seconds (0: at Ctrl-C)")
       ->check(CLI::Range(0.0, 1e6));
+  sim->add_option("--student-arm", options.student_arm,
+                  "Also a student's arm (the same rig) with its own servo controller and BNO055 "
+                  "on their own pseudo-terminals (LINK_DIR/student), moving by itself through "
+                  "this motion (" +
+                      std::string(rig::kBuiltInMotions) +
+                      ", or a sequence file), repeated; prints the `mirror` command to run");
+  sim->add_option("--student-speed-deg-s", options.student_speed_deg_s,
+                  "The student arm's joint speed limit")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1000.0));
   sim->add_flag("--firmware", options.firmware,
                 "Serve the firmware bridge instead: the real firmware image on a simulated AVR "
                 "board with an MPU-6050 (a bridge_pwm rig, e.g. the default gimbal)");
@@ -196,6 +209,58 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
       "else the one this build made)");
   return sim;
 }
+
+namespace {
+
+/// The student's arm: a session on its own simulated Maestro (through the
+/// real driver, over its pty), moving through the motion until `stop`.
+/// Runs on its own thread; an error is reported on stderr and ends it.
+void run_student_arm(const RigDescription& rig, const std::string& maestro_path,
+                     const std::string& motion, double speed_deg_s, const std::atomic<bool>& stop) {
+  RigDescription slow = rig;
+  for (JointSpec& j : slow.joints) {
+    j.max_speed_rad_s = std::min(j.max_speed_rad_s, deg_to_rad(speed_deg_s));
+  }
+  rig::BackendOptions backend;
+  backend.port = maestro_path;
+  rig::SessionOptions so;
+  so.rate_hz = 100.0;
+  auto session = rig::open_session(slow, "", backend, so);
+  if (!session) {
+    std::fprintf(stderr, "swingspin sim: the student arm: %s\n", session.error().message.c_str());
+    return;
+  }
+  rig::RigSession& s = **session;
+  while (!stop.load()) {
+    auto seq = rig::load_motion(motion, s.commanded_orientation());
+    if (!seq) {
+      std::fprintf(stderr, "swingspin sim: the student arm: %s\n", seq.error().message.c_str());
+      return;
+    }
+    for (const sequence::Step& st : seq->steps) {
+      if (stop.load()) {
+        return;
+      }
+      if (st.kind == sequence::StepKind::wait) {
+        const auto n = static_cast<std::size_t>(std::lround(st.wait_s * so.rate_hz));
+        for (std::size_t k = 0; k < n && !stop.load(); ++k) {
+          s.tick(1);
+        }
+        continue;
+      }
+      if (Status started = s.start_move(st.target, st.mode); !started) {
+        std::fprintf(stderr, "swingspin sim: the student arm: line %zu: %s\n", st.line,
+                     started.error().message.c_str());
+        return;
+      }
+      while (!s.move_done() && !stop.load()) {
+        s.tick(1);
+      }
+    }
+  }
+}
+
+}  // namespace
 
 int run_sim(const SimCmdOptions& options) {
   const std::string rig_path =
@@ -240,6 +305,38 @@ int run_sim(const SimCmdOptions& options) {
         "  (this rig's servos are on the firmware bridge, served here as Maestro channels: "
         "drive them with a copy of the rig file whose servos say bus = \"maestro\")\n");
   }
+  // The student's arm, beside the model: its own devices, moving by itself.
+  std::unique_ptr<rig::SimDevices> student;
+  std::atomic<bool> student_stop{false};
+  std::thread student_thread;
+  if (!options.student_arm.empty()) {
+    rig::SimDevicesOptions sso = used;
+    sso.link_dir = used.link_dir + "/student";
+    sso.sensor = "bno055";
+    sso.seed = used.seed + 1;
+    std::optional<rig::SimDevicesError> student_error;
+    student = rig::SimDevices::start(*rig, rig_path, sso, student_error);
+    if (!student) {
+      return fail("the student arm: " + student_error->error.message, student_error->usage ? 2 : 1);
+    }
+    // The motion is checked before the arm moves (a bad name or file fails
+    // here, with the sequence's own message).
+    if (auto seq = rig::load_motion(options.student_arm, Rotation::identity()); !seq) {
+      return fail("--student-arm: " + seq.error().message, 2);
+    }
+    std::string bno;
+    std::string maestro;
+    for (const rig::ServedDevice& d : student->devices()) {
+      (d.name == "bno055" ? bno : maestro) = student->path(d.id);
+    }
+    std::printf("The student's arm (%s, at most %g deg/s): its BNO055 on %s\n",
+                options.student_arm.c_str(), options.student_speed_deg_s, bno.c_str());
+    std::printf("Mirror it on the model:\n  swingspin mirror --rig %s --port %s --servo-port %s\n",
+                rig_path.c_str(), bno.c_str(),
+                devices->path(devices->devices().front().id).c_str());
+    student_thread = std::thread(run_student_arm, std::cref(*rig), maestro, options.student_arm,
+                                 options.student_speed_deg_s, std::cref(student_stop));
+  }
   std::printf("Ctrl-C stops.\n");
   std::fflush(stdout);
 
@@ -264,6 +361,13 @@ int run_sim(const SimCmdOptions& options) {
         std::chrono::duration<double>(now - start).count() >= options.duration_s) {
       break;
     }
+  }
+  student_stop.store(true);
+  if (student_thread.joinable()) {
+    student_thread.join();
+  }
+  if (student) {
+    student->stop();
   }
   devices->stop();
   for (const rig::ServedDevice& d : devices->devices()) {

@@ -34,6 +34,13 @@ struct SimCmdOptions {
   bool firmware = false;
   std::string mcu = "atmega328p";  ///< or "atmega2560"
   std::string elf_path;            ///< empty: the image this build made
+  /// --student-arm MOTION: a second simulated arm (the same rig), with its
+  /// own Maestro and BNO055 on their own pseudo-terminals (links under
+  /// LINK_DIR/student), moving by itself through MOTION (a built-in
+  /// motion's name or a sequence file, repeated), for `swingspin mirror`.
+  std::string student_arm;
+  /// The student arm's joint speed limit (deg/s, at most the rig's).
+  double student_speed_deg_s = 90.0;
 };
 
 /// Registers the `sim` subcommand on `app`, filling `options` when parsed;

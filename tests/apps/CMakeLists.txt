@@ -33,8 +33,8 @@ add_test(NAME readout_app_e2e
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(readout_app_e2e PROPERTIES TIMEOUT 300)
 
-# `swingspin mirror` as a user runs it: in process, and over ptys (a student's
-# BNO055 and the model's Maestro served by `swingspin sim`).
+# `swingspin mirror` as a user runs it: in process, and over ptys (`swingspin
+# sim --student-arm`: a student's BNO055 and the model's Maestro).
 add_test(NAME mirror_app_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mirror_e2e.sh $<TARGET_FILE:swingspin>
           ${PROJECT_SOURCE_DIR})

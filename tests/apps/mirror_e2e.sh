@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # End-to-end checks of `swingspin mirror`: the real binary, run as a user
 # runs it: in process (the simulated student arm and the simulated model),
-# and over pseudo-terminals (the student's BNO055 and the model's Maestro of
-# two `swingspin sim` instances, through the real drivers). The figures are
+# and over pseudo-terminals (`swingspin sim --student-arm`: a student's arm
+# moving by itself with its own BNO055, and the model's Maestro, through the
+# real drivers, with the mirror command sim prints). The figures are
 # asserted in simulated time by tests/rig/mirror_test.cpp; here the command
 # line, the JSON lines, the states and the exit statuses.
 #
@@ -78,24 +79,25 @@ check "a rate out of range is a usage error (2)" test $? -eq 2
 check "a missing rig file fails (1), naming it" \
   bash -c "test $? -eq 1 && grep -q none.toml '$tmp/norig.err'"
 
-# --- over pseudo-terminals: a student's BNO055, the model's Maestro ----------------------
-"$bin" sim --rig "$rig_maestro" --link-dir "$tmp/student" --duration 600 --status 0 \
-  > "$tmp/student.out" 2>&1 &
+# --- over pseudo-terminals: sim --student-arm, and the mirror command it prints ----------
+"$bin" sim --rig "$rig_maestro" --student-arm circumduction --link-dir "$tmp/sim" \
+  --duration 600 > "$tmp/sim.out" 2>&1 &
 pids+=($!)
-"$bin" sim --rig "$rig_maestro" --link-dir "$tmp/model" --duration 600 --status 0 \
-  > "$tmp/model.out" 2>&1 &
-pids+=($!)
-if wait_until 60 test -e "$tmp/student/bno055" -a -e "$tmp/model/maestro"; then
-  timeout 120 "$bin" mirror --rig "$rig_maestro" --port "$tmp/student/bno055" \
-    --servo-port "$tmp/model/maestro" --duration 3 --json > "$tmp/pty.jsonl" 2> "$tmp/pty.err"
+if wait_until 60 grep -q '^  swingspin mirror ' "$tmp/sim.out"; then
+  read -r -a printed < <(grep '^  swingspin mirror ' "$tmp/sim.out")
+  check "sim prints the mirror command for its student's BNO055 and the model's Maestro" \
+    bash -c "[[ '${printed[*]}' == *'--port $tmp/sim/student/bno055'* && '${printed[*]}' == *'--servo-port $tmp/sim/maestro'* ]]"
+  timeout 120 "$bin" mirror "${printed[@]:2}" --duration 6 --json > "$tmp/pty.jsonl" 2> "$tmp/pty.err"
   status=$?
   check "over ptys: exit status 0 after --duration" test "$status" -eq 0
   check "over ptys: the student is the BNO055, the model the Maestro" \
     bash -c "grep -q BNO055 '$tmp/pty.err' && grep -qi maestro '$tmp/pty.err'"
   check "over ptys: samples arrive and the model follows them" \
-    bash -c "tail -n 1 '$tmp/pty.jsonl' | jq -e '.event == \"summary\" and .samples > 50' > /dev/null && jq -s -e '[.[] | select(.event == \"mirror\" and .state == \"following\")] | length > 5' '$tmp/pty.jsonl' > /dev/null"
+    bash -c "tail -n 1 '$tmp/pty.jsonl' | jq -e '.event == \"summary\" and .samples > 100' > /dev/null && jq -s -e '[.[] | select(.event == \"mirror\" and .state == \"following\")] | length > 10' '$tmp/pty.jsonl' > /dev/null"
+  check "over ptys: the student's arm moves by itself (raised 50 deg or more)" \
+    bash -c "jq -s -e '[.[] | select(.event == \"mirror\" and .student != null) | .student.isb.elevation_deg] | max >= 50' '$tmp/pty.jsonl' > /dev/null"
 else
-  check "the simulated devices made their links" false
+  check "the simulated devices printed the mirror command" false
 fi
 
 printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
