@@ -269,6 +269,9 @@ int run_sim(const SimCmdOptions& options) {
   if (!rig) {
     return fail(rig.error().message, 1);
   }
+  if (options.firmware && !options.student_arm.empty()) {
+    return fail("--student-arm goes without --firmware (the student's arm has a Maestro)", 2);
+  }
   if (options.firmware) {
     return run_firmware(*rig, rig_path, options);
   }
