@@ -130,7 +130,7 @@ nlohmann::json mirror_json(const MirrorReport& r) {
       {"lag_s", optional_number(s.lag_s)},
       {"age_s", optional_number(s.age_s)},
   });
-  j["student"] = r.student ? arm_json(*r.student) : nlohmann::json(nullptr);
+  j["student"] = r.student != nullptr ? arm_json(*r.student) : nlohmann::json(nullptr);
   nlohmann::json model = arm_json(r.model);
   model["joints_deg"] = {json::clean(rad_to_deg(s.command_rad[0])),
                          json::clean(rad_to_deg(s.command_rad[1])),
