@@ -15,6 +15,8 @@ add_library(swingspin_rig STATIC
   src/device_common.cpp
   src/hid_source.cpp
   src/lesson.cpp
+  src/mirror.cpp
+  src/mirror_loop.cpp
   src/motions.cpp
   src/readout.cpp
   src/replay_source.cpp

@@ -18,6 +18,7 @@ add_library(swingspin_cli STATIC
   drive_cmd.cpp
   jog_cmd.cpp
   mqtt_options.cpp
+  mirror_cmd.cpp
   readout_cmd.cpp
   readout_loop.cpp
   readout_view.cpp

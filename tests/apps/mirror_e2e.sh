@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# End-to-end checks of `swingspin mirror`: the real binary, run as a user
+# runs it: in process (the simulated student arm and the simulated model),
+# and over pseudo-terminals (`swingspin sim --student-arm`: a student's arm
+# moving by itself with its own BNO055, and the model's Maestro, through the
+# real drivers, with the mirror command sim prints). The figures are
+# asserted in simulated time by tests/rig/mirror_test.cpp; here the command
+# line, the JSON lines, the states and the exit statuses.
+#
+#   bash tests/apps/mirror_e2e.sh /path/to/swingspin /path/to/repo
+#
+# Prints one line per check, then "mirror_e2e: N passed, M failed". Exits 0
+# when every check passed, 1 otherwise, 2 when called wrongly. Needs jq.
+set -uo pipefail
+
+prog=mirror_e2e
+if (($# != 2)); then
+  printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
+  exit 2
+fi
+bin=$1
+repo=$2
+if ! command -v jq > /dev/null; then
+  printf '%s: jq is needed to read the JSON lines (apt-get install jq)\n' "$prog" >&2
+  exit 1
+fi
+tmp=$(mktemp -d)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2> /dev/null; done
+  wait 2> /dev/null
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+passed=0
+failed=0
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+    printf 'ok   %s\n' "$name"
+  else
+    failed=$((failed + 1))
+    printf 'FAIL %s\n' "$name"
+  fi
+}
+# wait_until SECONDS COMMAND...: until the command succeeds (a state, not a
+# fixed wait: SECONDS only bounds a hang).
+wait_until() {
+  local secs=$1 i
+  shift
+  for ((i = 0; i < secs * 20; ++i)); do
+    "$@" && return 0
+    sleep 0.05
+  done
+  return 1
+}
+
+rig_maestro=$repo/rigs/gimbal_yxy_maestro.toml
+
+# --- in process ------------------------------------------------------------------------
+"$bin" mirror --rig "$rig_maestro" --duration 3 --json > "$tmp/in.jsonl" 2> "$tmp/in.err"
+status=$?
+check "in process: exit status 0 after --duration" test "$status" -eq 0
+check "in process: every line is JSON of schema 2" \
+  bash -c "jq -e '.schema == 2' '$tmp/in.jsonl' > /dev/null"
+check "in process: the summary ends the run at the duration, with samples" \
+  bash -c "tail -n 1 '$tmp/in.jsonl' | jq -e '.event == \"summary\" and .end == \"duration\" and .samples > 100' > /dev/null"
+check "in process: the model follows, with both arms and the error reported" \
+  bash -c "jq -s -e '[.[] | select(.event == \"mirror\" and .state == \"following\" and .student != null and .model.isb != null and (.error_deg | type) == \"number\")] | length > 5' '$tmp/in.jsonl' > /dev/null"
+check "in process: circumduction is within the model's reach (never clamped)" \
+  bash -c "jq -s -e '[.[] | select(.event == \"mirror\" and .clamped)] | length == 0' '$tmp/in.jsonl' > /dev/null"
+
+"$bin" mirror --rate-hz 5 > /dev/null 2>&1
+check "a rate out of range is a usage error (2)" test $? -eq 2
+"$bin" mirror --rig "$tmp/none.toml" > /dev/null 2> "$tmp/norig.err"
+check "a missing rig file fails (1), naming it" \
+  bash -c "test $? -eq 1 && grep -q none.toml '$tmp/norig.err'"
+
+# --- over pseudo-terminals: sim --student-arm, and the mirror command it prints ----------
+"$bin" sim --rig "$rig_maestro" --student-arm circumduction --link-dir "$tmp/sim" \
+  --duration 600 > "$tmp/sim.out" 2>&1 &
+pids+=($!)
+if wait_until 60 grep -q '^  swingspin mirror ' "$tmp/sim.out"; then
+  read -r -a printed < <(grep '^  swingspin mirror ' "$tmp/sim.out")
+  check "sim prints the mirror command for its student's BNO055 and the model's Maestro" \
+    bash -c "[[ '${printed[*]}' == *'--port $tmp/sim/student/bno055'* && '${printed[*]}' == *'--servo-port $tmp/sim/maestro'* ]]"
+  timeout 120 "$bin" mirror "${printed[@]:2}" --duration 6 --json > "$tmp/pty.jsonl" 2> "$tmp/pty.err"
+  status=$?
+  check "over ptys: exit status 0 after --duration" test "$status" -eq 0
+  check "over ptys: the student is the BNO055, the model the Maestro" \
+    bash -c "grep -q BNO055 '$tmp/pty.err' && grep -qi maestro '$tmp/pty.err'"
+  check "over ptys: samples arrive and the model follows them" \
+    bash -c "tail -n 1 '$tmp/pty.jsonl' | jq -e '.event == \"summary\" and .samples > 100' > /dev/null && jq -s -e '[.[] | select(.event == \"mirror\" and .state == \"following\")] | length > 10' '$tmp/pty.jsonl' > /dev/null"
+  check "over ptys: the student's arm moves by itself (raised 50 deg or more)" \
+    bash -c "jq -s -e '[.[] | select(.event == \"mirror\" and .student != null) | .student.isb.elevation_deg] | max >= 50' '$tmp/pty.jsonl' > /dev/null"
+else
+  check "the simulated devices printed the mirror command" false
+fi
+
+printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
+((failed == 0))
