@@ -456,8 +456,15 @@ TEST(Bno055Wire, BusOverRunsAreRetriedAndCountedAndTheSamplesKeepComing) {
   ASSERT_TRUE(w.sample_after(w.clock.now_s()).has_value()) << "no sample";
   const drivers::Bno055Counters at_start = w.sensor->counters();
   EXPECT_GE(at_start.overruns, 1U) << "setup met over-runs and retried them";
-  // Half a second of streaming (50 polls, every third read over-run).
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Streaming until the device has over-run 15 reads (some 45 polls, every
+  // third read over-run): a count to reach, not a time to wait.
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (w.with_device([](sim::SimRig&, sim::wire::Bno055Device& d) {
+    return d.counters().overruns_injected;
+  }) < 15 &&
+         std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   const std::optional<OrientationSample> s = w.sample_after(w.clock.now_s());
   ASSERT_TRUE(s.has_value()) << "the stream stopped";
   EXPECT_EQ(w.sensor->fault(), DeviceFault::none);
@@ -470,7 +477,7 @@ TEST(Bno055Wire, BusOverRunsAreRetriedAndCountedAndTheSamplesKeepComing) {
   const Counts n = w.with_device([&](sim::SimRig&, sim::wire::Bno055Device& d) {
     return Counts{w.sensor->counters(), d.counters()};
   });
-  EXPECT_GE(n.device.overruns_injected, 15U) << "a third of some 50 polls";
+  EXPECT_GE(n.device.overruns_injected, 15U) << "a third of some 45 polls";
   EXPECT_EQ(n.device.status_replies[0x07], n.device.overruns_injected)
       << "no over-run of a mode switch: setup waits the datasheet's switching times";
   EXPECT_LE(n.driver.overruns, n.device.overruns_injected);
@@ -479,7 +486,8 @@ TEST(Bno055Wire, BusOverRunsAreRetriedAndCountedAndTheSamplesKeepComing) {
   // nothing else needed a retry.
   EXPECT_GE(n.driver.retries + 1, n.driver.overruns);
   EXPECT_LE(n.driver.retries, n.driver.overruns + n.driver.timeouts + n.driver.bad_replies);
-  // The retries recover each poll: about one sample a period (25 is half).
+  // The retries recover each poll: a sample for nearly every poll of the
+  // some 45 (25 is little more than half).
   EXPECT_GE(n.driver.samples - at_start.samples, 25U);
   EXPECT_EQ(n.driver.bad_samples, at_start.bad_samples) << "none once streaming";
 }

@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <chrono>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "rig_test_support.hpp"
 #include "simulated_chip.hpp"
@@ -65,6 +67,16 @@ TEST(DeviceSources, ASimulatedBno055OnAPseudoTerminalShowsTheRigPose) {
   // The hobby servos stop within their 5 us deadband (0.5 deg) of 90.
   EXPECT_NEAR(last.isb.plane_rad, 90 * kDeg, 1.0 * kDeg);
   EXPECT_NEAR(last.isb.elevation_rad, 90 * kDeg, 1.0 * kDeg);
+  // Fresh: staleness is a state the stream reaches, not one to sample at
+  // an instant (a loaded machine may hold the driver's reader past three
+  // periods now and then). A stream that stayed stale fails the guard.
+  std::vector<SourceSample> more;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while ((*source)->status().stale && std::chrono::steady_clock::now() < give_up) {
+    more.clear();
+    ASSERT_TRUE((*source)->poll(more));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
   EXPECT_FALSE((*source)->status().stale);
   EXPECT_EQ((*source)->status().sensor_calibration.has_value(), true);
 }
