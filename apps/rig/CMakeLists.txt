@@ -19,6 +19,7 @@ add_library(swingspin_rig STATIC
   src/replay_source.cpp
   src/sample_loop.cpp
   src/session.cpp
+  src/session_jog.cpp
   src/sim_devices.cpp
   src/simulated_source.cpp
   src/source.cpp

@@ -17,6 +17,7 @@ add_library(swingspin_cli STATIC
   devices_cmd.cpp
   drive_cmd.cpp
   jog_cmd.cpp
+  jog_keys.cpp
   readout_cmd.cpp
   readout_loop.cpp
   readout_view.cpp

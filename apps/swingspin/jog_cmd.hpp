@@ -14,6 +14,8 @@ struct JogOptions {
   rig::BackendOptions backend;
   double step_deg = 1.0;
   double big_step_deg = 10.0;
+  /// A held key's speed (the rig's own limits for single steps).
+  double jog_speed_deg_s = 30.0;
   double rate_hz = 100.0;
 };
 

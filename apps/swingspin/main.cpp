@@ -163,11 +163,14 @@ int main(int argc, char** argv) {
   swingspin::app::JogOptions jog_options;
   CLI::App* jog = app.add_subcommand(
       "jog",
-      "Move one joint at a time from the keyboard (1 2 3 select, + - step, ] [ big step, z set "
+      "Move one joint at a time from the keyboard (1 2 3 select, + - step, ] [ big step, g go to, "
+      "z set "
       "zero, r reverse, w write to the rig file, q quit), as when first assembling a model.");
   jog->add_option("--rig", jog_options.rig_path, "Rig file (TOML); default: the gimbal");
   jog->add_option("--step-deg", jog_options.step_deg, "Small step")->capture_default_str();
   jog->add_option("--big-step-deg", jog_options.big_step_deg, "Big step")->capture_default_str();
+  jog->add_option("--jog-speed-deg-s", jog_options.jog_speed_deg_s, "Speed while a key is held")
+      ->capture_default_str();
   add_backend_options(jog, jog_options.backend);
 
   swingspin::app::SimCmdOptions sim_options;

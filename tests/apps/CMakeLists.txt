@@ -32,3 +32,13 @@ add_test(NAME readout_app_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readout_e2e.sh $<TARGET_FILE:swingspin>
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(readout_app_e2e PROPERTIES TIMEOUT 300)
+
+# `jog`: the step-key rule and the session's jog move in process, and the
+# binary on a pseudo-terminal driven with keys.
+swingspin_gtest(jog_cli_tests
+  jog_keys_test.cpp
+  jog_pty_test.cpp)
+target_link_libraries(jog_cli_tests PRIVATE swingspin::cli)
+target_compile_definitions(jog_cli_tests PRIVATE
+  SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWINGSPIN_BIN="$<TARGET_FILE:swingspin>")
+add_dependencies(jog_cli_tests swingspin)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -68,7 +69,8 @@ struct Replacement {
 }  // namespace
 
 Result<std::string> edit_servo_calibration(std::string_view text, const std::string& source_name,
-                                           std::size_t joint_index, const ServoCalibration& c) {
+                                           std::size_t joint_index, const ServoCalibration& c,
+                                           const JointLimitsEdit& limits) {
   if (!std::isfinite(c.zero_units)) {
     return Error{ErrorCode::non_finite, source_name + ": the new servo zero is not finite"};
   }
@@ -89,9 +91,11 @@ Result<std::string> edit_servo_calibration(std::string_view text, const std::str
   }
   const std::string servo_path = "joint[" + std::to_string(joint_index + 1) + "].servo";
   const toml::table* servo = nullptr;
+  const toml::table* joint = nullptr;
   if (const toml::array* joints = document["joint"].as_array();
       joints != nullptr && joint_index < joints->size()) {
-    if (const toml::table* joint = joints->get(joint_index)->as_table(); joint != nullptr) {
+    joint = joints->get(joint_index)->as_table();
+    if (joint != nullptr) {
       servo = (*joint)["servo"].as_table();
     }
   }
@@ -100,18 +104,39 @@ Result<std::string> edit_servo_calibration(std::string_view text, const std::str
                  source_name + ": " + servo_path + ": no such table (the file has no [[joint]] " +
                      std::to_string(joint_index + 1) + " with a [joint.servo] table)"};
   }
+  std::vector<std::pair<std::string_view, std::string>> servo_keys{
+      {"zero", number_text(c.zero_units)}, {"direction", std::to_string(c.direction)}};
+  std::vector<std::pair<std::string_view, std::string>> joint_keys;
+  for (const auto& [key, value] : {std::pair{std::string_view("min_deg"), limits.min_deg},
+                                   std::pair{std::string_view("max_deg"), limits.max_deg}}) {
+    if (!value) {
+      continue;
+    }
+    if (!std::isfinite(*value)) {
+      return Error{ErrorCode::non_finite,
+                   source_name + ": the new " + std::string(key) + " is not finite"};
+    }
+    joint_keys.emplace_back(key, number_text(*value));
+  }
+  const std::string joint_path = "joint[" + std::to_string(joint_index + 1) + "]";
   std::vector<Replacement> edits;
-  for (const auto& [key, value] :
-       {std::pair<std::string_view, std::string>{"zero", number_text(c.zero_units)},
-        {"direction", std::to_string(c.direction)}}) {
-    const toml::node* node = servo->get(key);
+  std::vector<std::tuple<const toml::table*, const std::string*, std::string_view, std::string>>
+      keys;
+  for (const auto& [key, value] : servo_keys) {
+    keys.emplace_back(servo, &servo_path, key, value);
+  }
+  for (const auto& [key, value] : joint_keys) {
+    keys.emplace_back(joint, &joint_path, key, value);
+  }
+  for (const auto& [table, path, key, value] : keys) {
+    const toml::node* node = table->get(key);
     std::string where = source_name;
     where += ": ";
-    where += servo_path;
+    where += *path;
     if (node == nullptr) {
       where += ": no ";
       where += key;
-      return Error{ErrorCode::parse, where + " key to replace (the file must spell both out)"};
+      return Error{ErrorCode::parse, where + " key to replace (the file must spell it out)"};
     }
     const std::size_t begin = byte_offset(text, node->source().begin);
     const std::size_t end = byte_offset(text, node->source().end);
@@ -139,12 +164,12 @@ Result<std::string> edit_servo_calibration(std::string_view text, const std::str
 }
 
 Status write_servo_calibration(const std::string& path, std::size_t joint_index,
-                               const ServoCalibration& c) {
+                               const ServoCalibration& c, const JointLimitsEdit& limits) {
   auto text = detail::read_text_file(path, detail::kMaxTomlFileBytes, "rig file");
   if (!text) {
     return text.error();
   }
-  auto edited = edit_servo_calibration(*text, path, joint_index, c);
+  auto edited = edit_servo_calibration(*text, path, joint_index, c, limits);
   if (!edited) {
     return edited.error();
   }

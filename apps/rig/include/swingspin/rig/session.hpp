@@ -108,6 +108,12 @@ class RigSession {
   /// is running (out_of_range "still moving"), after a stop or a fault, or
   /// when the controller refuses the plan. Setup-time (plans, allocates).
   Status start_move(const Rotation& target, PlanMode mode);
+  /// Plans a straight joint-space move to exactly `target_rad` (as
+  /// move_joints), no joint faster than `max_speed_rad_s` (nor the margin
+  /// below its own limit that every plan keeps), and loads it, returning at once; refused as
+  /// start_move is. For jogging: the caller ticks and reads its keys meanwhile. Setup-time (plans,
+  /// allocates). Defined in session_jog.cpp.
+  Status start_joint_move(const JointAngles& target_rad, double max_speed_rad_s);
   /// Runs at most `n` ticks of the loop: rig time moves on a period a tick
   /// (the simulated clock, or the wall clock on hardware). Real-time safe
   /// inside; the Ctrl-C flag (install_stop_signals) latches the stop and
