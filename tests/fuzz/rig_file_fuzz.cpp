@@ -47,6 +47,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                      again->joints[joint].servo.direction == direction,
                  "the edit of joint %zu did not land", joint + 1);
     }
+    // jog's z: the new zero with the limit the servo no longer reaches
+    // brought in (here: the max, a few degrees in).
+    const double max_deg =
+        rig->joints[j].max_rad * 180.0 / 3.141592653589793 - static_cast<double>(size % 11) / 2.0;
+    auto narrowed =
+        rf::edit_servo_calibration(text, source, joint, rf::ServoCalibration{zero, direction},
+                                   rf::JointLimitsEdit{std::nullopt, max_deg});
+    if (narrowed) {
+      auto again = rf::parse_rig(*narrowed, source);
+      FUZZ_CHECK(again.has_value(), "an accepted limits edit that does not parse");
+      FUZZ_CHECK(joint < 3 && std::abs(again->joints[joint].max_rad * 180.0 / 3.141592653589793 -
+                                       max_deg) < 1e-9,
+                 "the limit edit of joint %zu did not land", joint + 1);
+    }
   }
   auto devices = rf::parse_rig_devices(text, source);
   if (devices && devices->servos) {

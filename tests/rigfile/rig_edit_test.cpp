@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -132,6 +133,54 @@ TEST(RigEdit, WriteReplacesTheFileAndAFailedEditLeavesItUntouched) {
   EXPECT_EQ(read_text(path), good);
   EXPECT_FALSE(std::filesystem::exists(path + ".swingspin-new"));
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace swingspin::rigfile
+
+namespace swingspin::rigfile {
+namespace {
+
+// A new zero the servo's range no longer covers the shipped limits for
+// (joint 2 at 620 us: its 500 us end is 12 deg, the limit 20): refused
+// alone, accepted with the limit brought in, which changes that one line
+// too and reads back.
+TEST(RigEditLimits, ANewZeroWithTheLimitBroughtInChangesThoseLinesOnly) {
+  const std::string before = read_text(kGimbal);
+  auto alone = edit_servo_calibration(before, "g.toml", 1, ServoCalibration{620.0, -1});
+  ASSERT_FALSE(alone);
+  auto after = edit_servo_calibration(before, "g.toml", 1, ServoCalibration{620.0, -1},
+                                      JointLimitsEdit{std::nullopt, 12.0});
+  ASSERT_TRUE(after) << after.error().message;
+  const auto a = split_lines(before);
+  const auto b = split_lines(*after);
+  ASSERT_EQ(a.size(), b.size());
+  std::vector<std::string> changed;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i] != b[i]) {
+      changed.push_back(b[i]);
+    }
+  }
+  ASSERT_EQ(changed.size(), 2U);
+  EXPECT_EQ(changed[0], "max_deg = 12.0");
+  EXPECT_THAT(changed[1], HasSubstr("zero = 620.0 "));
+  auto rig = parse_rig(*after, "g.toml");
+  ASSERT_TRUE(rig) << rig.error().message;
+  EXPECT_NEAR(rig->joints[1].max_rad, 12.0 * 3.14159265358979323846 / 180.0, 1e-12);
+  EXPECT_DOUBLE_EQ(rig->joints[1].servo.zero_units, 620.0);
+}
+
+TEST(RigEditLimits, ALimitThatIsNoNumberOrBreaksTheRigIsRefused) {
+  const std::string before = read_text(kGimbal);
+  auto nan = edit_servo_calibration(before, "g.toml", 1, ServoCalibration{700.0, -1},
+                                    JointLimitsEdit{std::nan(""), std::nullopt});
+  ASSERT_FALSE(nan);
+  EXPECT_THAT(nan.error().message, HasSubstr("min_deg is not finite"));
+  // A min above the max: the edited file would not be a rig.
+  auto crossed = edit_servo_calibration(before, "g.toml", 1, ServoCalibration{700.0, -1},
+                                        JointLimitsEdit{15.0, 10.0});
+  ASSERT_FALSE(crossed);
+  EXPECT_THAT(crossed.error().message, HasSubstr("would make the rig file invalid"));
 }
 
 }  // namespace
