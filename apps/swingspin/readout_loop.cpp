@@ -82,6 +82,7 @@ class Output {
     }
   }
   [[nodiscard]] bool failed() const noexcept { return failed_; }
+  [[nodiscard]] int fd() const noexcept { return fd_; }
 
  private:
   int fd_;
@@ -142,6 +143,10 @@ class FrameSink final : public ViewSink {
             rig::format("%s: %llu rows", config_.recorder->path().c_str(),
                         static_cast<unsigned long long>(config_.recorder->rows_written()));
       }
+      // The terminal's size each frame: a resized window is followed.
+      const TerminalSize size = terminal_size(out_.fd());
+      view_.columns = size.columns;
+      view_.rows = size.rows;
       out_.emit(render_frame(view_));
       ++frames_;
       frame_rate_.add(wall_.now_s());
