@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <filesystem>
 #include <optional>
 #include <string_view>
 
@@ -210,8 +211,10 @@ CLI::App* add_calibrate_command(CLI::App& app, CalibrateOptions& o) {
                   "Rig file (TOML): the sensor's nominal mounting, the simulated rig, and with "
                   "--hardware or --port the sensor's [devices.sensor]; default: the gimbal");
   add_source_options(sub, o.source, true);
-  sub->add_option("--output,-o", o.output_path, "Where to save the calibration")
+  sub->add_option("--output,-o", o.output_path,
+                  "Where to save the calibration (an existing file is kept unless --force)")
       ->capture_default_str();
+  sub->add_flag("--force", o.force, "Replace an existing --output file");
   sub->add_flag("--functional", o.functional,
                 "Also the functional movement (forward flexion): fixes the heading of the "
                 "sensor about the arm's long axis");
@@ -251,6 +254,17 @@ int run_calibrate(const CalibrateOptions& options) {
   for (const std::string& w : resolved->warnings) {
     std::fprintf(stderr, "swingspin calibrate: warning: %s\n", w.c_str());
   }
+  // An existing calibration is kept: said before the procedure (and again
+  // before saving, should one appear meanwhile).
+  auto exists = [&options]() {
+    std::error_code ec;
+    return !options.force && std::filesystem::exists(options.output_path, ec);
+  };
+  const std::string kept =
+      options.output_path + " exists: not overwritten (--force replaces it, or -o another file)";
+  if (exists()) {
+    return fail(kept, 1);
+  }
   SourceOptions so = resolved->options;
   so.sim.motion = "still";
   auto source = open_source(*rig, so);
@@ -276,6 +290,9 @@ int run_calibrate(const CalibrateOptions& options) {
                 interrupted ? 130 : 1);
   }
   std::printf("%s", describe_calibration(*outcome, rig->q_humerus_imu).c_str());
+  if (exists()) {
+    return fail(kept + "; the calibration found is above", 1);
+  }
   if (Status st = readout_io::save_calibration(options.output_path, outcome->calibration,
                                                readout_io::utc_timestamp_now());
       !st) {

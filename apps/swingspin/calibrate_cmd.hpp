@@ -29,6 +29,7 @@ struct CalibrateOptions {
   std::string rig_path;  ///< empty: the default rig
   rig::SourceOptions source;
   std::string output_path = "calibration.toml";
+  bool force = false;  ///< --force: replace an existing output file
   bool functional = false;
   double static_s = 3.0;     ///< the still window (sensor time)
   double countdown_s = 3.0;  ///< before each step (wall time); 0: none

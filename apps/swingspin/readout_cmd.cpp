@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <utility>
@@ -44,7 +45,8 @@ CLI::App* add_readout_command(CLI::App& app, ReadoutOptions& o) {
   sub->add_flag("--json", o.json, "One JSON object per sample, flushed (docs/READOUT.md)");
   sub->add_option("--record", o.record_path,
                   "Write every sample to this CSV file (header with units and the calibration; "
-                  "flushed per row)");
+                  "flushed per row); an existing file is kept unless --force");
+  sub->add_flag("--force", o.force, "Replace an existing --record file");
   sub->add_option("--rate-hz", o.rate_hz, "Terminal refresh rate")
       ->capture_default_str()
       ->check(CLI::Range(20.0, 100.0));
@@ -88,6 +90,17 @@ int run_readout(const ReadoutOptions& options) {
     std::fprintf(stderr, "swingspin %s: warning: %s\n", kCmd, w.c_str());
   }
   const SourceOptions& source_options = resolved->options;
+  // An existing recording is kept (said before a device opens; the
+  // recording's own creation checks again, atomically).
+  if (!options.record_path.empty() && !options.force) {
+    std::error_code ec;
+    if (std::filesystem::exists(options.record_path, ec)) {
+      return fail(kCmd,
+                  "the recording " + options.record_path +
+                      " exists: not overwritten (--force replaces it, or record to another file)",
+                  1);
+    }
+  }
   // The calibration before the sensor: a bad file fails before a device opens.
   std::optional<readout_io::CalibrationFile> calibration;
   if (!options.calibration_path.empty()) {
@@ -122,7 +135,7 @@ int run_readout(const ReadoutOptions& options) {
     // The mounting in use, also uncalibrated (then with "calibration:
     // none"), so that a replay reproduces the readout exactly.
     header.mounting = setup.pipeline.mounting();
-    auto w = readout_io::RecordingWriter::create(options.record_path, header);
+    auto w = readout_io::RecordingWriter::create(options.record_path, header, options.force);
     if (!w) {
       return fail(kCmd, w.error().message, 1);
     }

@@ -23,6 +23,7 @@ struct ReadoutOptions {
   std::string calibration_path;  ///< empty: uncalibrated (the rig's nominal mounting)
   bool json = false;
   std::string record_path;  ///< empty: no recording
+  bool force = false;       ///< --force: replace an existing recording
   double rate_hz = 30.0;    ///< terminal refresh, 20..100
   double duration_s = 0.0;  ///< of sensor time; 0: until Ctrl-C
   WebOptions web;           ///< --web: the browser view

@@ -208,10 +208,10 @@ std::vector<std::string> narrow_lines(const FrameView& v) {
         r.swing_spin.spin_defined
             ? format("spin      %6.1f deg about the long axis", shown(r.swing_spin.spin_rad))
             : std::string("spin      undefined (a half-turn swing)"));
-    lines.push_back(
-        (r.globe.plane_defined ? format("globe     plane %7.1f", shown(r.globe.plane_rad))
-                               : std::string("globe     plane      -- (at the pole)")) +
-        format("   elevation %7.1f  (arm direction)", shown(r.globe.elevation_rad)));
+    lines.push_back((r.globe.plane_defined
+                         ? format("globe     plane %7.1f", shown(r.globe.plane_rad))
+                         : std::string("globe     plane      -- (at the pole)")) +
+                    format("   elevation %7.1f  (arm direction)", shown(r.globe.elevation_rad)));
     lines.push_back(format("helical   %6.1f deg", shown(r.helical.angle_rad)) +
                     (r.helical.axis_thorax ? " about " + vec_text(*r.helical.axis_thorax)
                                            : std::string(" (no rotation)")) +

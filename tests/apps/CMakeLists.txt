@@ -20,6 +20,7 @@ add_test(NAME frames_cli_e2e
 # procedure themselves: tests/rig.)
 swingspin_gtest(readout_cli_tests
   calibrate_cmd_test.cpp
+  keep_files_test.cpp
   readout_cmd_test.cpp
   readout_loop_test.cpp
   readout_view_test.cpp)

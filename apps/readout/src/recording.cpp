@@ -378,8 +378,14 @@ RecordingWriter::RecordingWriter(std::string path, std::FILE* file) noexcept
     : path_(std::move(path)), file_(file) {}
 
 Result<RecordingWriter> RecordingWriter::create(const std::string& path,
-                                                const RecordingHeader& header) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
+                                                const RecordingHeader& header, bool replace) {
+  // "x": O_EXCL, the file must not exist (C11, glibc).
+  std::FILE* f = std::fopen(path.c_str(), replace ? "wb" : "wbx");
+  if (f == nullptr && !replace && errno == EEXIST) {
+    return Error{ErrorCode::io, "the recording " + path +
+                                    " exists: not overwritten (--force replaces it, or record "
+                                    "to another file)"};
+  }
   if (f == nullptr) {
     return Error{ErrorCode::io, "cannot create recording " + path + ": " + std::strerror(errno)};
   }

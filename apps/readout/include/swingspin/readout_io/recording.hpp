@@ -96,8 +96,11 @@ struct RecordingHeader {
 
 class RecordingWriter {
  public:
-  /// Creates (truncates) the file and writes the header. io on failure.
-  static Result<RecordingWriter> create(const std::string& path, const RecordingHeader& header);
+  /// Creates the file and writes the header. io on failure, and when the
+  /// file exists and `replace` is false (checked atomically: O_EXCL); with
+  /// `replace` an existing file is truncated.
+  static Result<RecordingWriter> create(const std::string& path, const RecordingHeader& header,
+                                        bool replace = true);
 
   /// One row, flushed. io on a failed write; out_of_range for a row with a
   /// non-finite value, or angles that are not finite in degrees (nothing is
