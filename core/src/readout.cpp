@@ -80,10 +80,12 @@ AnatomicalReadout anatomical_readout(const Rotation& q_thorax_humerus,
     out.swing_spin.spin_rad = s->spin_angle_rad;
     out.swing_spin.spin_defined = s->swing_angle_rad < std::numbers::pi - tolerance;
     if (!out.swing_spin.spin_defined) {
-      // The half-turn rule: the swing is the whole rotation, no spin.
+      // Near a half-turn swing the swing is still the angle the long axis
+      // moved (well conditioned there); only the spin and the swing's axis
+      // are undefined (the long axis can have got there about any
+      // perpendicular axis).
       out.swing_spin.spin_rad = 0.0;
-      out.swing_spin.swing_rad = from_reference.angle_rad();
-      out.swing_spin.swing_axis_thorax = from_reference.axis();
+      out.swing_spin.swing_axis_thorax.reset();
     }
     out.swing_spin.kind = classify(*s);
   }

@@ -178,6 +178,52 @@ TEST(AnatomicalReadout, SwingAndSpinAreRelativeToTheReferencePose) {
   EXPECT_EQ(r.swing_spin.kind, RotationKind::conical);
 }
 
+// Near overhead (the swing within the 1 deg singular tolerance of a half
+// turn, from random reference poses, with random spins): the swing is the
+// angle the long axis moved from its reference, computed here from the
+// matrices (atan2 of the cross and dot products of the two long axes);
+// only the spin and the swing's axis are undefined. The same swing as the
+// split itself gives (`frames decompose`), never the whole rotation's angle.
+TEST(AnatomicalReadout, NearOverheadTheSwingIsTheLongAxisAngle) {
+  std::mt19937 rng(1405);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto unit = [&] {
+    Eigen::Vector3d v(u(rng), u(rng), u(rng));
+    while (v.norm() < 0.1) {
+      v = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    }
+    return v.normalized();
+  };
+  double largest_whole_minus_swing_deg = 0.0;
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::Matrix3d ref = Eigen::AngleAxisd(kPi * u(rng), unit()).toRotationMatrix();
+    const Eigen::Vector3d a = ref.col(1);
+    const Eigen::Vector3d n = a.cross(unit()).normalized();
+    const double theta = kPi - 1.0 * kDeg * (0.5 + 0.5 * u(rng)) * (i % 10 == 0 ? 0.0 : 1.0);
+    const Eigen::Matrix3d swing = Eigen::AngleAxisd(theta, n).toRotationMatrix();
+    const Eigen::Matrix3d spin =
+        Eigen::AngleAxisd(170.0 * kDeg * u(rng), swing * a).toRotationMatrix();
+    const Eigen::Matrix3d m = spin * swing * ref;
+    AnatomicalOptions options;
+    options.q_thorax_humerus_reference = rotation_of(ref);
+    const AnatomicalReadout r = anatomical_readout(rotation_of(m), options);
+    const Eigen::Vector3d b = m.col(1);
+    const double expected = std::atan2(a.cross(b).norm(), a.dot(b));
+    ASSERT_GE(expected, kPi - 1.0 * kDeg - 1e-9);
+    EXPECT_FALSE(r.swing_spin.spin_defined) << i;
+    EXPECT_FALSE(r.swing_spin.swing_axis_thorax.has_value()) << i;
+    EXPECT_NEAR(r.swing_spin.swing_rad, expected, 1e-9) << i;
+    auto split = decompose(rotation_of(m) * rotation_of(ref).inverse(), a);
+    ASSERT_TRUE(split.has_value());
+    EXPECT_NEAR(r.swing_spin.swing_rad, split->swing_angle_rad, 1e-12) << i;
+    const double whole = Eigen::AngleAxisd(m * ref.transpose()).angle();
+    largest_whole_minus_swing_deg =
+        std::max(largest_whole_minus_swing_deg, std::abs(whole - expected) / kDeg);
+  }
+  // The whole rotation's angle is not the swing there (the fault fixed).
+  EXPECT_GT(largest_whole_minus_swing_deg, 0.1);
+}
+
 // --- the pipeline ----------------------------------------------------------
 
 SensorMounting some_mounting(bool with_thorax) {

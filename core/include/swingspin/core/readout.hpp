@@ -40,7 +40,9 @@
 //    long axis has moved (the elevation from hanging); the spin is the turn
 //    about the moved long axis, and equals plane + axial of the ISB angles
 //    (from the arm hanging). The spin is undefined at a half-turn swing
-//    (overhead from hanging): spin_defined is false there.
+//    (overhead from hanging): spin_defined is false there (within the
+//    singular tolerance of it), and so is the swing's axis; the swing
+//    angle stays the long axis's.
 //  - The globe: the long axis's direction on a sphere, the elbow direction
 //    d = -(q_thorax_humerus * Y): elevation = its angle from straight down,
 //    plane = atan2(d.x, d.z) (0 = out to the side, 90 deg = forward); the
@@ -92,7 +94,8 @@ struct SwingSpinReadout {
   std::optional<Eigen::Vector3d> swing_axis_thorax;
   double spin_rad = 0.0;  ///< about the moved long axis, (-pi, pi]
   /// False at (within the tolerance of) a half-turn swing, where the split
-  /// is not unique; spin_rad is then 0 and the swing is the whole rotation.
+  /// is not unique: spin_rad is then 0 and swing_axis_thorax absent; the
+  /// swing is still the angle the long axis moved.
   bool spin_defined = true;
   RotationKind kind = RotationKind::identity;
 };
