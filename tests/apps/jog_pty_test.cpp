@@ -127,7 +127,7 @@ class PtyProgram {
         exited_ = true;
         return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
       }
-      wait_for([this] { return false; }, 0.1);  // keep the terminal drained
+      wait_for([] { return false; }, 0.1);  // keep the terminal drained
     }
     return -1;
   }
@@ -143,9 +143,9 @@ class PtyProgram {
 /// units, still or moving.
 struct Status {
   int joint = 0;
-  double deg = NAN;
-  double units = NAN;
-  double servo = NAN;
+  double deg = 0.0;
+  double units = 0.0;
+  double servo = 0.0;
   bool still = false;
 };
 std::optional<Status> parse_status(const std::string& line) {
