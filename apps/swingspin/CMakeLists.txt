@@ -19,6 +19,7 @@ add_library(swingspin_cli STATIC
   jog_cmd.cpp
   mqtt_options.cpp
   mirror_cmd.cpp
+  jog_keys.cpp
   readout_cmd.cpp
   readout_loop.cpp
   readout_view.cpp
