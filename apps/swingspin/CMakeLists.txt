@@ -17,9 +17,9 @@ add_library(swingspin_cli STATIC
   devices_cmd.cpp
   drive_cmd.cpp
   jog_cmd.cpp
-  mqtt_options.cpp
-  mirror_cmd.cpp
   jog_keys.cpp
+  mirror_cmd.cpp
+  mqtt_options.cpp
   readout_cmd.cpp
   readout_loop.cpp
   readout_view.cpp
