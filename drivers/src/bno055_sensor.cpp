@@ -557,8 +557,11 @@ void Bno055Sensor::run_reader(const std::stop_token& stop) noexcept {
       next_s = now_s;
     }
     // A sleep may end early (a signal, a simulated clock): poll only once the
-    // deadline has passed, so the grid never runs ahead.
-    while (!stop.stop_requested() && clock().now_s() < next_s) {
+    // deadline has passed, so the grid never runs ahead. A poll that latched
+    // a fault ends the reader at once, without a last sleep: whoever saw the
+    // fault may be joining it already (reconnect()), and a clock that only
+    // its owner moves would never wake it.
+    while (!stop.stop_requested() && latched() == DeviceFault::none && clock().now_s() < next_s) {
       clock().sleep_until(next_s);
     }
   }
