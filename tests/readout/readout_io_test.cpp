@@ -11,6 +11,7 @@
 #include "readout/readout_fixtures.hpp"
 #include "swingspin/readout_io/calibration_file.hpp"
 #include "swingspin/readout_io/recording.hpp"
+#include "swingspin/readout_io/recording_export.hpp"
 
 namespace swingspin::readout_test {
 namespace {
@@ -421,6 +422,19 @@ TEST(Recording, ARowWithANonFiniteValueIsNotWritten) {
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.error().code, ErrorCode::out_of_range);
   EXPECT_EQ(w->rows_written(), 0U);
+}
+
+// Found by fuzz.recording (tests/fuzz/regressions/recording): a time too
+// large for the number buffer was read past its end. The motion file
+// writes it whole, digit for digit as printf does.
+TEST(MotionFile, ATimeTooLargeForTheBufferIsWrittenWhole) {
+  AnatomicalReadout r = anatomical_readout(Rotation::identity());
+  r.t_s = 1e90;
+  const std::string mot = readout_io::motion_file({r}, "huge");
+  char expected[200];
+  std::snprintf(expected, sizeof expected, "%.6f", 1e90);
+  EXPECT_NE(mot.find(expected), std::string::npos) << mot;
+  EXPECT_GT(std::string(expected).size(), 64U) << "the case is beyond the 64-byte buffer";
 }
 
 }  // namespace

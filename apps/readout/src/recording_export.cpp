@@ -27,7 +27,18 @@ std::string shortest(double v) {
 std::string fixed(double v, int decimals) {
   std::array<char, 64> buf{};
   const int n = std::snprintf(buf.data(), buf.size(), "%.*f", decimals, v);
-  return {buf.data(), static_cast<std::size_t>(std::max(0, n))};
+  if (n < 0) {
+    return "nan";
+  }
+  if (static_cast<std::size_t>(n) < buf.size()) {
+    return {buf.data(), static_cast<std::size_t>(n)};
+  }
+  // A value too large for the buffer (a recording's time of 1e90 s): as
+  // many characters as it takes, never a read past the buffer's end.
+  std::string out(static_cast<std::size_t>(n) + 1, '\0');
+  std::snprintf(out.data(), out.size(), "%.*f", decimals, v);
+  out.resize(static_cast<std::size_t>(n));
+  return out;
 }
 
 std::string quaternion_cell(const Rotation& q) {
