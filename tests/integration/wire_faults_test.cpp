@@ -12,6 +12,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <functional>
 #include <mutex>
 #include <numbers>
@@ -430,7 +431,7 @@ TEST(WireFaults, ADisconnectMidMotionStopsItAndTheBusComesBackInactive) {
   EXPECT_LT(pose().angular_distance_rad(target), 0.5 * kDeg);
 }
 
-TEST(WireFaults, AFrozenSensorIsFlaggedStaleWithinThreeSamplePeriods) {
+TEST(WireFaults, AFrozenSensorIsFlaggedStaleNotBeforeThreePeriodsAndThawsByItself) {
   const RigDescription rig = load_rig("rigs/gimbal_yxy.toml");
   LinkDir dir;
   auto sim_rig = sim::SimRig::create(rig);
@@ -523,17 +524,18 @@ TEST(WireFaults, AFrozenSensorIsFlaggedStaleWithinThreeSamplePeriods) {
     bno->set_faults(f);
     frozen_at_s = clock.now_s();
   });
-  double last_fresh_check_s = frozen_at_s;
+  // Generous deadlines: they only bound a hang. The exact timing of the rule
+  // (stale once N periods pass with no new value, not before) is asserted on
+  // a manual clock in Bno055Loop and OrientationFeed; over a real port the
+  // scheduler may delay this thread or the reader by more than a period, so
+  // here only what no delay can change is asserted.
+  constexpr double kDeadline_s = 10.0;
   std::optional<double> flagged_s;
-  while (clock.now_s() - frozen_at_s < 1.0) {
-    const double before_s = clock.now_s();
-    const bool stale = (*sensor)->stale();
-    const double after_s = clock.now_s();
-    if (stale) {
-      flagged_s = after_s;
+  while (clock.now_s() - frozen_at_s < kDeadline_s) {
+    if ((*sensor)->stale()) {
+      flagged_s = clock.now_s();
       break;
     }
-    last_fresh_check_s = before_s;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   ASSERT_TRUE(flagged_s.has_value()) << "never flagged stale";
@@ -554,18 +556,35 @@ TEST(WireFaults, AFrozenSensorIsFlaggedStaleWithinThreeSamplePeriods) {
                               " ms after the last fresh sample, " +
                               std::to_string(after_freeze_ms) + " ms after the freeze, " +
                               std::to_string(same_replies) + " identical replies in between";
-  // Stale once three 10 ms periods have passed since the last fresh sample
-  // (the first poll reply that carried the value the chip froze on), not
-  // before, and seen by this check at most one poll period later. (From the
-  // freeze instant the figure moves with the phase of the driver's polls
-  // against the chip's fusion: the value fused last before the freeze
-  // arrives from one period before the freeze to one period and a poll's 33
-  // bytes on the wire, 2.9 ms, after it: 20 to 43 ms.)
+  std::printf("%s\n", figures.c_str());
+  // Not before three 10 ms periods since the last fresh sample (the first
+  // poll reply that carried the value the chip froze on). Whatever the
+  // delays: the driver stamps a reply after this stream saw it, and the
+  // check above read the clock after stale() did.
   EXPECT_GT(*flagged_s - last_new_s, limit_s) << figures;
-  EXPECT_LE(last_fresh_check_s - last_new_s, limit_s + 0.001)
-      << "still fresh " << (last_fresh_check_s - last_new_s) * 1000
-      << " ms after the last fresh sample; " << figures;
-  EXPECT_LE(*flagged_s - last_new_s, limit_s + period_s) << figures;
+  // The chip keeps answering with the frozen value: identical replies never
+  // count as new. Wait for three more of them (an event, not a time) and
+  // the sensor is still stale, the last new value still the one it froze on.
+  const auto identical_replies = [&] {
+    const std::lock_guard lock(arrivals->mutex);
+    return std::pair{arrivals->same_since, arrivals->changed_s};
+  };
+  while (identical_replies().first < same_replies + 3 && clock.now_s() - *flagged_s < kDeadline_s) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  const auto [same_after, changed_after_s] = identical_replies();
+  ASSERT_GE(same_after, same_replies + 3) << "the frozen chip stopped answering";
+  EXPECT_EQ(changed_after_s, last_new_s) << "a frozen chip's reply changed";
+  EXPECT_TRUE((*sensor)->stale()) << same_after << " identical replies counted as new";
+  EXPECT_EQ((*sensor)->fault(), DeviceFault::timeout);
+  // Thawed, the chip's values change again and the staleness ends by itself.
+  (*server)->with_rig([&](sim::SimRig&) { bno->set_faults({}); });
+  const double thawed_s = clock.now_s();
+  while ((*sensor)->stale() && clock.now_s() - thawed_s < kDeadline_s) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_FALSE((*sensor)->stale()) << "still stale after the chip thawed";
+  EXPECT_EQ((*sensor)->fault(), DeviceFault::none);
 }
 
 }  // namespace
