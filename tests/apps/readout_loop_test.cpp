@@ -21,6 +21,7 @@
 #include "swingspin/rig/readout.hpp"
 #include "swingspin/rig/replay_source.hpp"
 #include "swingspin/rig/simulated_source.hpp"
+#include "swingspin/sim/sim_clock.hpp"
 
 #include "readout_loop.hpp"
 
@@ -195,8 +196,44 @@ TEST(RecordAndReplay, ReplayKeepsTheRecordedPace) {
   std::fclose(f);
   ASSERT_TRUE(result.has_value());
   EXPECT_EQ(result->samples, 51U);
-  EXPECT_GT(wall, 0.22);  // 1 s of recording at 4x
-  EXPECT_LT(wall, 0.8);
+  // 1 s of recording at 4x: never faster (the replay time is computed from
+  // the wall clock). How much slower depends on the machine's load, so no
+  // upper bound: the pace itself is asserted on a hand-moved clock below.
+  EXPECT_GT(wall, 0.22);
+}
+
+TEST(RecordAndReplay, EachPollGivesTheRowsUpToTheWallTimeTimesTheSpeed) {
+  readout_io::Recording rec;
+  for (int i = 0; i <= 50; ++i) {
+    rec.rows.emplace_back().t_s = 10.0 + 0.02 * i;  // 1 s at 50 Hz
+  }
+  sim::SimClock wall;
+  auto source = open_replay_source(std::move(rec), 4.0, "paced", &wall);
+  ASSERT_TRUE(source.has_value());
+  std::vector<rig::SourceSample> out;
+  ASSERT_TRUE((*source)->poll(out));
+  ASSERT_EQ(out.size(), 1U) << "at once: the first row only";
+  EXPECT_DOUBLE_EQ(out[0].t_s, 10.0);
+  // 0.051 s of wall time at 4x: the rows up to 10.204 s of recording time.
+  out.clear();
+  ASSERT_TRUE(wall.advance(0.051));
+  ASSERT_TRUE((*source)->poll(out));
+  ASSERT_FALSE(out.empty());
+  EXPECT_NEAR(out.front().t_s, 10.02, 1e-9);
+  EXPECT_NEAR(out.back().t_s, 10.2, 1e-9);
+  EXPECT_NEAR((*source)->status().now_s, 10.204, 1e-9);
+  EXPECT_FALSE((*source)->status().finished);
+  // Nothing more until wall time passes.
+  out.clear();
+  ASSERT_TRUE((*source)->poll(out));
+  EXPECT_TRUE(out.empty());
+  // The rest: 0.2 s of wall time more covers the last 0.8 s of recording.
+  ASSERT_TRUE(wall.advance(0.2));
+  ASSERT_TRUE((*source)->poll(out));
+  ASSERT_FALSE(out.empty());
+  EXPECT_NEAR(out.front().t_s, 10.22, 1e-9);
+  EXPECT_NEAR(out.back().t_s, 11.0, 1e-9);
+  EXPECT_TRUE((*source)->status().finished);
 }
 
 TEST(RecordAndReplay, AnEmptyRecordingOrANegativeSpeedIsRefused) {

@@ -13,6 +13,7 @@
 #include "swingspin/core/readout.hpp"
 #include "swingspin/rig/readout.hpp"
 #include "swingspin/rig/simulated_source.hpp"
+#include "swingspin/sim/sim_clock.hpp"
 
 namespace swingspin::rig {
 namespace {
@@ -197,9 +198,56 @@ TEST(SimulatedReadout, PacedToTheWallClock) {
   const auto w0 = std::chrono::steady_clock::now();
   const Collected c = collect(*source, pipeline, 0.5);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  // Never ahead of the wall clock (the rig time is computed from it); how
+  // far behind depends on the machine's load, so no upper bound here: the
+  // pace itself is asserted on a hand-moved clock below.
   EXPECT_GT(wall, 0.45);
-  EXPECT_LT(wall, 1.5);
   EXPECT_NEAR(static_cast<double>(c.samples.size()), 50.0, 3.0);
+}
+
+// The pace against a clock moved by hand: each poll moves the rig on by the
+// wall time since the last times the pace, exactly (the fused sensor's
+// 100 Hz samples counted from its own timestamps).
+TEST(SimulatedReadout, EachPollMovesTheRigOnByTheWallTimeTimesThePace) {
+  const RigDescription rig = gimbal();
+  sim::SimClock wall;
+  SimSourceOptions o;
+  o.motion = "still";
+  o.pace = 2.0;
+  o.wall = &wall;
+  auto source = simulated(rig, o);
+  ASSERT_TRUE(source);
+  std::vector<SourceSample> out;
+  ASSERT_TRUE(source->poll(out));
+  const double start_s = source->status().now_s;
+  for (const double dt_s : {0.1, 0.12, 0.05}) {
+    out.clear();
+    const double before_s = source->status().now_s;
+    ASSERT_TRUE(wall.advance(dt_s));
+    ASSERT_TRUE(source->poll(out));
+    const double after_s = source->status().now_s;
+    // 200 Hz ticks: the rig reaches the target to within half a tick.
+    EXPECT_NEAR(after_s - before_s, 2.0 * dt_s, 0.0025 + 1e-9) << "after " << dt_s << " s";
+    ASSERT_FALSE(out.empty());
+    for (const SourceSample& x : out) {
+      EXPECT_GT(x.t_s, before_s - 0.01);
+      EXPECT_LE(x.t_s, after_s + 1e-9);
+    }
+    // The fused sensor's 100 Hz: one sample per 10 ms of rig time.
+    EXPECT_NEAR(static_cast<double>(out.size()), (after_s - before_s) / 0.01, 1.0);
+  }
+  EXPECT_NEAR(source->status().now_s - start_s, 2.0 * 0.27, 0.0025 + 1e-9);
+  // Far behind (the process was suspended): the rig moves on by at most a
+  // quarter second of its time in one poll, then keeps the pace from there.
+  const double suspended_s = source->status().now_s;
+  ASSERT_TRUE(wall.advance(5.0));
+  out.clear();
+  ASSERT_TRUE(source->poll(out));
+  EXPECT_NEAR(source->status().now_s - suspended_s, 0.25, 0.0025 + 1e-9);
+  const double resumed_s = source->status().now_s;
+  ASSERT_TRUE(wall.advance(0.1));
+  ASSERT_TRUE(source->poll(out));
+  EXPECT_NEAR(source->status().now_s - resumed_s, 0.2, 0.0025 + 1e-9);
 }
 
 TEST(SimulatedSourceOptions, AnUnknownMotionSaysWhatIsAccepted) {

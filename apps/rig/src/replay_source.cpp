@@ -15,11 +15,13 @@ namespace {
 class ReplaySource final : public SampleSource {
  public:
   /// Precondition: the recording has rows (open_replay_source checks).
-  ReplaySource(readout_io::Recording recording, double speed, const std::string& name)
+  ReplaySource(readout_io::Recording recording, double speed, const std::string& name,
+               const Clock* wall)
       : recording_(std::move(recording)),
         speed_(speed),
         t0_s_(recording_.rows.front().t_s),
-        now_s_(t0_s_) {
+        now_s_(t0_s_),
+        wall_(wall != nullptr ? *wall : system_clock_) {
     const auto& rows = recording_.rows;
     const double span = rows.back().t_s - rows.front().t_s;
     rate_hz_ = rows.size() > 1 && span > 0.0 ? static_cast<double>(rows.size() - 1) / span : 0.0;
@@ -85,7 +87,8 @@ class ReplaySource final : public SampleSource {
   std::size_t next_ = 0;
   std::optional<double> newest_t_s_;
   Eigen::Vector3d up_ = Eigen::Vector3d::UnitY();
-  drivers::SystemClock wall_;
+  drivers::SystemClock system_clock_;
+  const Clock& wall_;
   double wall0_s_ = 0.0;
   std::string description_;
 };
@@ -93,7 +96,8 @@ class ReplaySource final : public SampleSource {
 }  // namespace
 
 Result<std::unique_ptr<SampleSource>> open_replay_source(readout_io::Recording recording,
-                                                         double speed, const std::string& name) {
+                                                         double speed, const std::string& name,
+                                                         const Clock* wall) {
   if (!(std::isfinite(speed) && speed >= 0.0)) {
     return Error{ErrorCode::out_of_range, "--speed must be 0 (as fast as it goes) or positive"};
   }
@@ -101,7 +105,7 @@ Result<std::unique_ptr<SampleSource>> open_replay_source(readout_io::Recording r
     return Error{ErrorCode::out_of_range, name + ": the recording has no samples"};
   }
   return std::unique_ptr<SampleSource>(
-      std::make_unique<ReplaySource>(std::move(recording), speed, name));
+      std::make_unique<ReplaySource>(std::move(recording), speed, name, wall));
 }
 
 }  // namespace swingspin::rig

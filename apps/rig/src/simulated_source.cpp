@@ -98,7 +98,8 @@ class SimulatedSource final : public SampleSource {
   std::optional<double> newest_t_s_;
   std::optional<std::uint8_t> last_calibration_;
 
-  drivers::SystemClock wall_;
+  drivers::SystemClock system_clock_;
+  const Clock& wall_ = options_.wall != nullptr ? *options_.wall : system_clock_;
   double wall_anchor_s_ = 0.0;
   double rig_anchor_s_ = 0.0;
   std::string description_;

@@ -16,8 +16,11 @@ namespace swingspin::rig {
 /// fast as poll() is called). out_of_range for a negative or non-finite
 /// speed or a recording without rows. up_world is the recording's mounting's
 /// world (Y up unless the mounting says otherwise; the readout only needs
-/// the mounting).
+/// the mounting). The pace counts against `wall` (nullptr: the system's
+/// steady clock; tests pass a clock they move by hand), which must outlive
+/// the source.
 Result<std::unique_ptr<SampleSource>> open_replay_source(readout_io::Recording recording,
-                                                         double speed, const std::string& name);
+                                                         double speed, const std::string& name,
+                                                         const Clock* wall = nullptr);
 
 }  // namespace swingspin::rig

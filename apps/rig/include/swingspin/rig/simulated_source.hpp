@@ -42,6 +42,9 @@ struct SimSourceOptions {
   Eigen::Vector3d mount_error_axis = Eigen::Vector3d(1.0, 2.0, 1.0);
   /// Rig seconds per wall-clock second; 0: as fast as poll() is called.
   double pace = 1.0;
+  /// The wall clock the pace counts against; nullptr: the system's steady
+  /// clock. (Tests pass a clock they move by hand.) Must outlive the source.
+  const Clock* wall = nullptr;
   /// The joints' speed limit for the scripted motion (deg/s, also the
   /// simulated servos' rated speed), so the motion can be followed by eye;
   /// at most the rig's own limit.
