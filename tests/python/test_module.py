@@ -242,6 +242,12 @@ class Recordings(unittest.TestCase):
         got = r.replay()
         self.assertTrue(np.allclose(got["elevation_deg"], [0, 90, 45, 90], atol=1e-9))
         self.assertTrue(np.allclose(got["spin_deg"], [0, 0, 30, 0], atol=1e-9))
+        # The same columns as readout() of the same rotations, plus t_s (one
+        # filler for both; the docs promise it).
+        each = swingspin.readout(got["q_thorax_humerus"])
+        self.assertEqual(set(got), set(each) | {"t_s"})
+        for k in each:
+            self.assertTrue(np.allclose(got[k], each[k], atol=1e-9, equal_nan=True), k)
 
     def test_write_then_read_back(self):
         t = np.arange(50) * 0.01

@@ -6,12 +6,14 @@
 #include <array>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Core>
 
+#include "swingspin/core/readout.hpp"
 #include "swingspin/core/result.hpp"
 #include "swingspin/core/rotation.hpp"
 
@@ -66,6 +68,14 @@ py::array_t<double> to_array(const std::array<double, 4>& wxyz);
 /// A new (rows, cols) array.
 py::array_t<double> new_array(py::ssize_t rows, py::ssize_t cols);
 py::array_t<double> new_array(py::ssize_t rows);
+
+/// The readouts as a dict of numpy columns, one row each, the names the
+/// JSON encoder gives them: q_thorax_humerus (canonical, w first),
+/// plane_deg, elevation_deg, axial_deg (ISB), swing_deg, spin_deg (NaN where
+/// undefined) and spin_defined, globe_plane_deg (NaN at the poles),
+/// globe_elevation_deg, helical_angle_deg, helical_axis (N x 3, NaN for the
+/// identity); with `with_time` also t_s.
+py::dict readout_columns(const std::vector<AnatomicalReadout>& rs, bool with_time);
 
 /// The rig file used when none is given: $SWINGSPIN_RIG, the one installed
 /// beside the module, else the command line's default.

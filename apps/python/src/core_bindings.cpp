@@ -125,6 +125,70 @@ double nan() {
 
 }  // namespace
 
+py::dict readout_columns(const std::vector<AnatomicalReadout>& rs, bool with_time) {
+  const auto n = static_cast<py::ssize_t>(rs.size());
+  auto t = new_array(n);
+  auto plane = new_array(n);
+  auto elevation = new_array(n);
+  auto axial = new_array(n);
+  auto swing = new_array(n);
+  auto spin = new_array(n);
+  auto globe_plane = new_array(n);
+  auto globe_elevation = new_array(n);
+  auto helical = new_array(n);
+  auto helical_axis = new_array(n, 3);
+  auto canonical = new_array(n, 4);
+  py::array_t<bool> spin_defined(n);
+  double* pt = t.mutable_data();
+  double* pp = plane.mutable_data();
+  double* pe = elevation.mutable_data();
+  double* pa = axial.mutable_data();
+  double* psw = swing.mutable_data();
+  double* psp = spin.mutable_data();
+  double* pgp = globe_plane.mutable_data();
+  double* pge = globe_elevation.mutable_data();
+  double* ph = helical.mutable_data();
+  double* pha = helical_axis.mutable_data();
+  double* pq = canonical.mutable_data();
+  bool* pd = spin_defined.mutable_data();
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const AnatomicalReadout& r = rs[static_cast<std::size_t>(i)];
+    pt[i] = r.t_s;
+    pp[i] = rad_to_deg(r.isb.plane_rad);
+    pe[i] = rad_to_deg(r.isb.elevation_rad);
+    pa[i] = rad_to_deg(r.isb.axial_rad);
+    psw[i] = rad_to_deg(r.swing_spin.swing_rad);
+    psp[i] = r.swing_spin.spin_defined ? rad_to_deg(r.swing_spin.spin_rad) : nan();
+    pd[i] = r.swing_spin.spin_defined;
+    pgp[i] = r.globe.plane_defined ? rad_to_deg(r.globe.plane_rad) : nan();
+    pge[i] = rad_to_deg(r.globe.elevation_rad);
+    ph[i] = rad_to_deg(r.helical.angle_rad);
+    for (int k = 0; k < 3; ++k) {
+      pha[3 * i + k] = r.helical.axis_thorax ? (*r.helical.axis_thorax)[k] : nan();
+    }
+    const auto w = r.q_thorax_humerus.wxyz();
+    for (std::size_t k = 0; k < 4; ++k) {
+      pq[4 * i + static_cast<py::ssize_t>(k)] = w[k];
+    }
+  }
+  py::dict out;
+  if (with_time) {
+    out["t_s"] = t;
+  }
+  out["q_thorax_humerus"] = canonical;
+  out["plane_deg"] = plane;
+  out["elevation_deg"] = elevation;
+  out["axial_deg"] = axial;
+  out["swing_deg"] = swing;
+  out["spin_deg"] = spin;
+  out["spin_defined"] = spin_defined;
+  out["globe_plane_deg"] = globe_plane;
+  out["globe_elevation_deg"] = globe_elevation;
+  out["helical_angle_deg"] = helical;
+  out["helical_axis"] = helical_axis;
+  return out;
+}
+
 void bind_core(py::module_& m) {
   py::class_<Rotation>(m, "Rotation",
                        "A rotation, as a unit quaternion w, x, y, z. R * v turns a vector by "
@@ -330,62 +394,13 @@ void bind_core(py::module_& m) {
         if (!reference.is_none()) {
           options.q_thorax_humerus_reference = reference.cast<Rotation>();
         }
-        const py::ssize_t n = rows.rows;
-        auto plane = new_array(n);
-        auto elevation = new_array(n);
-        auto axial = new_array(n);
-        auto swing = new_array(n);
-        auto spin = new_array(n);
-        auto globe_plane = new_array(n);
-        auto globe_elevation = new_array(n);
-        auto helical = new_array(n);
-        auto helical_axis = new_array(n, 3);
-        auto canonical = new_array(n, 4);
-        py::array_t<bool> spin_defined(n);
-        double* pp = plane.mutable_data();
-        double* pe = elevation.mutable_data();
-        double* pa = axial.mutable_data();
-        double* psw = swing.mutable_data();
-        double* psp = spin.mutable_data();
-        double* pgp = globe_plane.mutable_data();
-        double* pge = globe_elevation.mutable_data();
-        double* ph = helical.mutable_data();
-        double* pha = helical_axis.mutable_data();
-        double* pq = canonical.mutable_data();
-        bool* pd = spin_defined.mutable_data();
-        for (py::ssize_t i = 0; i < n; ++i) {
-          const AnatomicalReadout r =
-              anatomical_readout(rotation_row(rows, i, "q_thorax_humerus"), options);
-          pp[i] = rad_to_deg(r.isb.plane_rad);
-          pe[i] = rad_to_deg(r.isb.elevation_rad);
-          pa[i] = rad_to_deg(r.isb.axial_rad);
-          psw[i] = rad_to_deg(r.swing_spin.swing_rad);
-          psp[i] = r.swing_spin.spin_defined ? rad_to_deg(r.swing_spin.spin_rad) : nan();
-          pd[i] = r.swing_spin.spin_defined;
-          pgp[i] = r.globe.plane_defined ? rad_to_deg(r.globe.plane_rad) : nan();
-          pge[i] = rad_to_deg(r.globe.elevation_rad);
-          ph[i] = rad_to_deg(r.helical.angle_rad);
-          for (int k = 0; k < 3; ++k) {
-            pha[3 * i + k] = r.helical.axis_thorax ? (*r.helical.axis_thorax)[k] : nan();
-          }
-          const auto w = r.q_thorax_humerus.wxyz();
-          for (std::size_t k = 0; k < 4; ++k) {
-            pq[4 * i + static_cast<py::ssize_t>(k)] = w[k];
-          }
+        std::vector<AnatomicalReadout> readouts;
+        readouts.reserve(static_cast<std::size_t>(rows.rows));
+        for (py::ssize_t i = 0; i < rows.rows; ++i) {
+          readouts.push_back(
+              anatomical_readout(rotation_row(rows, i, "q_thorax_humerus"), options));
         }
-        py::dict out;
-        out["q_thorax_humerus"] = canonical;
-        out["plane_deg"] = plane;
-        out["elevation_deg"] = elevation;
-        out["axial_deg"] = axial;
-        out["swing_deg"] = swing;
-        out["spin_deg"] = spin;
-        out["spin_defined"] = spin_defined;
-        out["globe_plane_deg"] = globe_plane;
-        out["globe_elevation_deg"] = globe_elevation;
-        out["helical_angle_deg"] = helical;
-        out["helical_axis"] = helical_axis;
-        return out;
+        return readout_columns(readouts, false);
       },
       py::arg("q_thorax_humerus"), py::arg("reference") = py::none(),
       "Every readout of N x 4 quaternions q_thorax_humerus (w first), each on its own (no "

@@ -90,58 +90,6 @@ std::vector<AnatomicalReadout> replayed(const PyRecording& r, const std::string&
   return readout_io::replay_readouts(r.recording, setup.pipeline);
 }
 
-py::dict readouts_dict(const std::vector<AnatomicalReadout>& rs) {
-  const auto n = static_cast<py::ssize_t>(rs.size());
-  auto t = new_array(n);
-  auto plane = new_array(n);
-  auto elevation = new_array(n);
-  auto axial = new_array(n);
-  auto swing = new_array(n);
-  auto spin = new_array(n);
-  auto globe_plane = new_array(n);
-  auto globe_elevation = new_array(n);
-  auto q = new_array(n, 4);
-  py::array_t<bool> spin_defined(n);
-  double* pt = t.mutable_data();
-  double* pp = plane.mutable_data();
-  double* pe = elevation.mutable_data();
-  double* pa = axial.mutable_data();
-  double* psw = swing.mutable_data();
-  double* psp = spin.mutable_data();
-  double* pgp = globe_plane.mutable_data();
-  double* pge = globe_elevation.mutable_data();
-  double* pq = q.mutable_data();
-  bool* pd = spin_defined.mutable_data();
-  for (py::ssize_t i = 0; i < n; ++i) {
-    const AnatomicalReadout& r = rs[static_cast<std::size_t>(i)];
-    pt[i] = r.t_s;
-    pp[i] = rad_to_deg(r.isb.plane_rad);
-    pe[i] = rad_to_deg(r.isb.elevation_rad);
-    pa[i] = rad_to_deg(r.isb.axial_rad);
-    psw[i] = rad_to_deg(r.swing_spin.swing_rad);
-    psp[i] = rad_to_deg(r.swing_spin.spin_rad);
-    pd[i] = r.swing_spin.spin_defined;
-    pgp[i] = r.globe.plane_defined ? rad_to_deg(r.globe.plane_rad) : nan();
-    pge[i] = rad_to_deg(r.globe.elevation_rad);
-    const auto w = r.q_thorax_humerus.wxyz();
-    for (std::size_t k = 0; k < 4; ++k) {
-      pq[4 * i + static_cast<py::ssize_t>(k)] = w[k];
-    }
-  }
-  py::dict out;
-  out["t_s"] = t;
-  out["q_thorax_humerus"] = q;
-  out["plane_deg"] = plane;
-  out["elevation_deg"] = elevation;
-  out["axial_deg"] = axial;
-  out["swing_deg"] = swing;
-  out["spin_deg"] = spin;
-  out["spin_defined"] = spin_defined;
-  out["globe_plane_deg"] = globe_plane;
-  out["globe_elevation_deg"] = globe_elevation;
-  return out;
-}
-
 // Column `group` (q_world_imu, q_world_thorax_imu, angles) as an array, NaN
 // where a row lacks it.
 py::array_t<double> quaternions(const Recording& r, bool thorax) {
@@ -301,7 +249,7 @@ void bind_recordings(py::module_& m) {
       .def(
           "replay",
           [](const PyRecording& r, const std::string& rig) {
-            return readouts_dict(replayed(r, rig));
+            return readout_columns(replayed(r, rig), true);
           },
           py::arg("rig") = "",
           "The readout of every row as `swingspin replay` computes it (the header's mounting "
