@@ -9,8 +9,8 @@
 # any failed, 2 when called wrongly. The examples directory is optional; each
 # examples/essay_<subcommand>.jsonl found there must run without an error.
 set -euo pipefail
-
-prog=frames_e2e
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
 if (($# < 1 || $# > 2)); then
   printf 'usage: bash %s /path/to/swingspin [/path/to/examples]\n' "$0" >&2
@@ -19,26 +19,11 @@ fi
 bin=$1
 examples=${2-}
 if [[ ! -x $bin ]]; then
-  printf '%s: %s is not an executable file\n' "$prog" "$bin" >&2
+  printf 'frames_e2e: %s is not an executable file\n' "$bin" >&2
   exit 1
 fi
 
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-
-passed=0
-failed=0
-pass() {
-  passed=$((passed + 1))
-  printf 'ok   %s\n' "$1"
-}
-fail() {
-  failed=$((failed + 1))
-  printf 'FAIL %s\n' "$1"
-}
-skip() {
-  printf 'skip %s\n' "$1"
-}
+e2e_begin frames_e2e
 
 # run CMD...: stdout to $tmp/out, stderr to $tmp/err, exit status in $rc.
 rc=0
@@ -220,5 +205,4 @@ check_interactive() {
 check_interactive "standard input" "$bin" frames ratio
 check_interactive "FILE /dev/stdin" "$bin" frames ratio /dev/stdin
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end

@@ -13,37 +13,29 @@
 # Prints one line per check, then "hostile_files_e2e: N passed, M failed";
 # exits 0 when every check passed.
 set -euo pipefail
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-prog=hostile_files_e2e
 if (($# != 1)); then
   printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
   exit 2
 fi
 bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+e2e_begin hostile_files_e2e
 
-passed=0
-failed=0
-
-# check NAME EXPECTED_TEXT COMMAND...: the command fails cleanly (exit 1 or
-# 2, within 60 s) and says EXPECTED_TEXT on stderr.
-check() {
+# refused NAME EXPECTED_TEXT COMMAND...: the command fails cleanly (exit 1
+# or 2, within 60 s) and says EXPECTED_TEXT on stderr.
+refused() {
   local name=$1 expected=$2
   shift 2
   local status=0
   timeout 60 "$@" >"$tmp/out" 2>"$tmp/err" </dev/null || status=$?
   if [[ $status -ne 1 && $status -ne 2 ]]; then
-    printf 'FAIL %s: exit %d (expected 1 or 2)\n' "$name" "$status"
-    sed 's/^/    /' "$tmp/err" | head -5
-    failed=$((failed + 1))
+    fail "$name: exit $status (expected 1 or 2)" "$tmp/err"
   elif ! grep -qF -- "$expected" "$tmp/err"; then
-    printf 'FAIL %s: stderr does not say "%s":\n' "$name" "$expected"
-    sed 's/^/    /' "$tmp/err" | head -5
-    failed=$((failed + 1))
+    fail "$name: stderr does not say \"$expected\":" "$tmp/err"
   else
-    printf 'ok   %s\n' "$name"
-    passed=$((passed + 1))
+    pass "$name"
   fi
 }
 
@@ -65,18 +57,18 @@ check() {
 } >"$tmp/big.toml"
 
 deep='table headers and dotted keys may have at most 8 parts'
-check "drive --rig with a deep header" "$deep" "$bin" drive --rig "$tmp/deep_header.toml" --isb 0 0 0
-check "drive --rig with a deep dotted key" "$deep" "$bin" drive --rig "$tmp/deep_key.toml" --isb 0 0 0
-check "drive --rig with a 2 MiB file" "larger than 1048576 bytes" \
+refused "drive --rig with a deep header" "$deep" "$bin" drive --rig "$tmp/deep_header.toml" --isb 0 0 0
+refused "drive --rig with a deep dotted key" "$deep" "$bin" drive --rig "$tmp/deep_key.toml" --isb 0 0 0
+refused "drive --rig with a 2 MiB file" "larger than 1048576 bytes" \
   "$bin" drive --rig "$tmp/big.toml" --isb 0 0 0
-check "drive --rig /dev/zero" "larger than 1048576 bytes" "$bin" drive --rig /dev/zero --isb 0 0 0
-check "readout --rig with a deep header" "$deep" \
+refused "drive --rig /dev/zero" "larger than 1048576 bytes" "$bin" drive --rig /dev/zero --isb 0 0 0
+refused "readout --rig with a deep header" "$deep" \
   "$bin" readout --rig "$tmp/deep_header.toml" --pace 0 --duration 0.1
-check "readout --calibration with a deep header" "$deep" \
+refused "readout --calibration with a deep header" "$deep" \
   "$bin" readout --calibration "$tmp/deep_header.toml" --pace 0 --duration 0.1
-check "readout --calibration with a deep dotted key" "$deep" \
+refused "readout --calibration with a deep dotted key" "$deep" \
   "$bin" readout --calibration "$tmp/deep_key.toml" --pace 0 --duration 0.1
-check "readout --calibration /dev/zero" "larger than 1048576 bytes" \
+refused "readout --calibration /dev/zero" "larger than 1048576 bytes" \
   "$bin" readout --calibration /dev/zero --pace 0 --duration 0.1
 
 # --- hostile numbers: one validation wherever a target enters ---------------------
@@ -85,10 +77,9 @@ check "readout --calibration /dev/zero" "larger than 1048576 bytes" \
 nomove() {
   local name=$1 expected=$2
   shift 2
-  check "$name" "$expected" "$@"
+  refused "$name" "$expected" "$@"
   if grep -q '"event":"move"' "$tmp/out"; then
-    printf 'FAIL %s: it moved\n' "$name"
-    failed=$((failed + 1))
+    fail "$name: it moved"
   fi
 }
 nomove "drive --isb 0 1e308 0" "ISB elevation 1e+308 deg is outside 0..180" \
@@ -115,11 +106,9 @@ printf '{"rotation": {"axis": [0,0,1], "angle_deg": 1e308}, "axis": [0,1,0]}\n' 
   timeout 60 "$bin" frames decompose >"$tmp/out" 2>"$tmp/err" || status=$?
 if [[ $status -eq 1 ]] &&
   [[ $(jq -r '.error.code + " " + .error.message' "$tmp/out") == "out_of_range rotation.angle_deg: the angle 1e+308 deg is beyond 1e+09 deg"* ]]; then
-  printf 'ok   frames decompose with angle_deg 1e308\n'
-  passed=$((passed + 1))
+  pass "frames decompose with angle_deg 1e308"
 else
-  printf 'FAIL frames decompose with angle_deg 1e308: exit %d, %s\n' "$status" "$(cat "$tmp/out")"
-  failed=$((failed + 1))
+  fail "frames decompose with angle_deg 1e308: exit $status, $(cat "$tmp/out")"
 fi
 
 # --- Ctrl-C during a wait ---------------------------------------------------------
@@ -138,20 +127,15 @@ status=0
 timeout 60 tail --pid="$drive_pid" -f /dev/null || status=$?
 if ((status != 0)); then
   kill -KILL "$drive_pid" 2>/dev/null || true
-  printf 'FAIL Ctrl-C during a 3600 s wait: still waiting after 60 s\n'
-  failed=$((failed + 1))
+  fail "Ctrl-C during a 3600 s wait: still waiting after 60 s"
 else
   wait "$drive_pid" && code=0 || code=$?
   moves=$(grep -c '"event":"move"' "$tmp/wait.out" || true)
   if ((moves == 1)) && ((code != 0)) && grep -q 'stopped by Ctrl-C' "$tmp/wait.err"; then
-    printf 'ok   Ctrl-C during a 3600 s wait ends it (exit %d, 1 move of 2)\n' "$code"
-    passed=$((passed + 1))
+    pass "Ctrl-C during a 3600 s wait ends it (exit $code, 1 move of 2)"
   else
-    printf 'FAIL Ctrl-C during a 3600 s wait: exit %d after %d moves\n' "$code" "$moves"
-    sed 's/^/    /' "$tmp/wait.err" | head -5
-    failed=$((failed + 1))
+    fail "Ctrl-C during a 3600 s wait: exit $code after $moves moves" "$tmp/wait.err"
   fi
 fi
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end

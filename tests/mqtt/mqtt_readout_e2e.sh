@@ -134,12 +134,20 @@ check "the status names the command and the rig" \
 
 # --- another machine reads the station: readout --from ----------------------------
 printf 'viewer\nviewpw\n' > "$tmp/viewer.cred"
-"$bin" readout --json --duration 1 --mqtt "$url" --from lab1 \
-  --mqtt-credentials "$tmp/viewer.cred" > "$tmp/reader.json" 2> "$tmp/reader.err"
+# Until it has read 60 samples (a count, not a time: on a loaded machine
+# the station publishes fewer a second), then SIGTERM as a user's Ctrl-C.
+"$bin" readout --json --mqtt "$url" --from lab1 \
+  --mqtt-credentials "$tmp/viewer.cred" > "$tmp/reader.json" 2> "$tmp/reader.err" &
+reader_pid=$!
+pids+=("$reader_pid")
+lines_at_least() { (($(wc -l < "$1") >= $2)); }
+until_true lines_at_least "$tmp/reader.json" 60
+kill -TERM "$reader_pid"
+wait "$reader_pid"
 status=$?
-check "readout --from exits 0" test "$status" -eq 0
+check "readout --from ends on a stop signal with exit 0" test "$status" -eq 0
 m=$(wc -l < "$tmp/reader.json")
-check "readout --from read samples ($m)" test "$m" -gt 50
+check "readout --from read samples ($m)" test "$m" -ge 60
 # The reader's readout of each sample equals the station's own readout of
 # it (the same rig file and the same nominal mounting, the station's world).
 compare_readouts() {
