@@ -10,8 +10,9 @@
 # passed, 1 when any failed, 2 when called wrongly. Needs jq (Debian: jq);
 # the terminal checks need script(1) (util-linux).
 set -uo pipefail
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-prog=readout_e2e
 if (($# != 2)); then
   printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
   exit 2
@@ -19,44 +20,18 @@ fi
 bin=$1
 repo=$2
 if [[ ! -x $bin ]]; then
-  printf '%s: %s is not an executable file\n' "$prog" "$bin" >&2
+  printf 'readout_e2e: %s is not an executable file\n' "$bin" >&2
   exit 1
 fi
-if ! command -v jq > /dev/null; then
-  printf '%s: jq is needed to read the JSON lines (apt-get install jq)\n' "$prog" >&2
-  exit 1
-fi
-
-tmp=$(mktemp -d)
+e2e_begin readout_e2e jq
 sim_pid=
-cleanup() {
+e2e_cleanup() {
   if [[ -n $sim_pid ]]; then
     kill -INT "$sim_pid" 2> /dev/null
     wait "$sim_pid" 2> /dev/null
   fi
-  rm -rf "$tmp"
 }
-trap cleanup EXIT
 
-passed=0
-failed=0
-pass() {
-  passed=$((passed + 1))
-  printf 'ok   %s\n' "$1"
-}
-fail() {
-  failed=$((failed + 1))
-  printf 'FAIL %s\n' "$1"
-}
-skip() {
-  printf 'skip %s\n' "$1"
-}
-# check NAME CONDITION-COMMAND... : pass when the command succeeds.
-check() {
-  local name=$1
-  shift
-  if "$@"; then pass "$name"; else fail "$name"; fi
-}
 # Largest absolute value in a column of numbers on stdin.
 max_abs() {
   awk 'BEGIN { m = 0 } { v = $1 < 0 ? -$1 : $1; if (v > m) m = v } END { printf "%.17g\n", m }'
@@ -66,17 +41,6 @@ le() {
   awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 <= b + 0) }'
 }
 
-# wait_until SECONDS COMMAND...: until the command succeeds (SECONDS is a
-# deadline for a failure, not a time to wait).
-wait_until() {
-  local secs=$1 i
-  shift
-  for ((i = 0; i < secs * 20; ++i)); do
-    "$@" && return 0
-    sleep 0.05
-  done
-  return 1
-}
 # has_line FILE JQ-CONDITION: a complete JSON line of FILE meets the
 # condition (a line being written is not read: only those before it).
 has_line() {
@@ -381,5 +345,4 @@ expect_error "calibrate --hardware likewise" 1 "has no ?devices.sensor? section"
 expect_error "a BNO055 option without a BNO055 is a usage error" 2 "for a BNO055 only" \
   "$bin" readout --hid --bno055-placement P0
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end

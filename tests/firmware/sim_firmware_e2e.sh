@@ -10,6 +10,8 @@
 #
 #   bash tests/firmware/sim_firmware_e2e.sh /path/to/swingspin /path/to/repo
 set -uo pipefail
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
 if (($# != 2)); then
   printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
@@ -17,43 +19,19 @@ if (($# != 2)); then
 fi
 bin=$1
 repo=$2
-tmp=$(mktemp -d)
+e2e_begin sim_firmware_e2e jq
+# The sim is stopped with SIGTERM at exit (stop: its handler is installed
+# early, and background jobs of a script ignore SIGINT until then).
 sim_pid=
-# stop PID: SIGTERM (the sim's handler is installed early, and background
-# jobs of a script ignore SIGINT until then), a bounded wait, then SIGKILL.
-stop() {
-  local i
-  kill -TERM "$1" 2> /dev/null || return 0
-  for ((i = 0; i < 50; ++i)); do
-    kill -0 "$1" 2> /dev/null || break
-    sleep 0.1
-  done
-  kill -KILL "$1" 2> /dev/null
-  wait "$1" 2> /dev/null
+e2e_cleanup() {
+  if [[ -n $sim_pid ]]; then stop "$sim_pid"; fi
 }
-cleanup() {
-  [[ -n $sim_pid ]] && stop "$sim_pid"
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-trap 'exit 1' TERM INT
 die() {
   printf 'sim_firmware_e2e: FAIL %s\n' "$*"
   [[ -f $tmp/sim.out ]] && sed 's/^/  sim| /' "$tmp/sim.out" | tail -n 20
   exit 1
 }
 
-# wait_until SECONDS COMMAND...: until the command succeeds (SECONDS is a
-# deadline for a failure, not a time to wait).
-wait_until() {
-  local secs=$1 i
-  shift
-  for ((i = 0; i < secs * 20; ++i)); do
-    "$@" && return 0
-    sleep 0.05
-  done
-  return 1
-}
 
 "$bin" sim --firmware --link-dir "$tmp/links" --status 0.5 > "$tmp/sim.out" 2>&1 &
 sim_pid=$!

@@ -8,55 +8,15 @@
 # One line per check (ok / FAIL), then "web_commands_e2e: N passed, M
 # failed". Exits 0 when every check passed, 1 otherwise. Needs curl and jq.
 set -uo pipefail
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-prog=web_commands_e2e
 if (($# != 1)); then
   printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
   exit 2
 fi
 bin=$1
-for tool in curl jq; do
-  command -v "$tool" > /dev/null || {
-    printf '%s: %s is needed (apt-get install %s)\n' "$prog" "$tool" "$tool" >&2
-    exit 1
-  }
-done
-
-tmp=$(mktemp -d)
-pids=()
-# stop PID: SIGTERM, a bounded wait, then SIGKILL.
-stop() {
-  local i
-  kill -TERM "$1" 2> /dev/null || return 0
-  for ((i = 0; i < 50; ++i)); do
-    kill -0 "$1" 2> /dev/null || break
-    sleep 0.1
-  done
-  kill -KILL "$1" 2> /dev/null
-  wait "$1" 2> /dev/null
-}
-cleanup() {
-  for p in "${pids[@]}"; do
-    stop "$p"
-  done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-trap 'exit 1' TERM INT
-
-passed=0
-failed=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    printf 'ok   %s\n' "$name"
-  else
-    failed=$((failed + 1))
-    printf 'FAIL %s\n' "$name"
-  fi
-}
+e2e_begin web_commands_e2e curl jq
 
 # wait_for FILE PATTERN SECONDS: until a line of FILE matches PATTERN
 # (SECONDS is a deadline for a failure, not a time to wait).
@@ -186,5 +146,4 @@ pids=()
 check "readout --web: the JSON lines on stdout are untouched" \
   test "$(jq -s 'length' "$tmp/readout.out")" -gt 10
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end
