@@ -380,12 +380,16 @@ TEST(WebViewEvents, HeartbeatEverySecondWhenNoSampleComes) {
   std::printf("two heartbeats %.3f s after connecting, %.3f s apart\n", waited_s,
               beats[1]["t_s"].get<double>() - beats[0]["t_s"].get<double>());
   // The beats are due one and two periods after the stream began, which
-  // was after t0: never sooner than 2 s. How much later a loaded machine
-  // delivers them is not the server's doing, so no upper bound on the wall
-  // clock here (read_until's 30 s is a hang guard); the server's own
-  // stamps say the second beat came a period after the first, not sooner.
+  // was after t0 and after the view started: never sooner than 2 s. How
+  // much later a loaded machine delivers them is not the server's doing, so
+  // no upper bound on the wall clock here (read_until's 30 s is a hang
+  // guard). The server's own stamps (seconds since the view started, taken
+  // as each beat goes out) say each beat came no sooner than it was due.
+  // Their difference may be a little under a period: the beats keep a grid,
+  // and the first may go out late while the second is on time.
   EXPECT_GE(waited_s, 2.0 - 0.01);
-  EXPECT_GE(beats[1]["t_s"].get<double>() - beats[0]["t_s"].get<double>(), 1.0 - 0.01);
+  EXPECT_GE(beats[0]["t_s"].get<double>(), 1.0 - 0.01);
+  EXPECT_GE(beats[1]["t_s"].get<double>(), 2.0 - 0.01);
   EXPECT_EQ(beats[1]["published"], 0);
 }
 
