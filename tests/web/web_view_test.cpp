@@ -438,8 +438,18 @@ TEST(WebViewEvents, StalledViewerNeverHoldsUpPublishOrOtherViewers) {
   json big = sample(0);
   big["padding"] = std::string(4000, 'x');
   double worst_s = 0.0;
-  const auto t0 = std::chrono::steady_clock::now();
   constexpr int kSamples = 4000;
+  // The healthy viewer reads all the while, on its own thread, as a browser
+  // does, until it has the last sample (120 s is a hang guard). Read only
+  // after the publishing, its socket too would fill, and a slow machine
+  // (a sanitizer build under load took 3.3 s to publish) would have the
+  // server give up on it as on any viewer that stops reading.
+  auto is_last = [](const SseEvent& e) {
+    return e.event.empty() && json::parse(e.data)["n"] == kSamples - 1;
+  };
+  std::vector<SseEvent> events;
+  std::thread reading([&] { events = healthy.read_until(1, is_last, 120.0); });
+  const auto t0 = std::chrono::steady_clock::now();
   for (int n = 0; n < kSamples; ++n) {
     big["n"] = n;
     const auto a = std::chrono::steady_clock::now();
@@ -462,10 +472,7 @@ TEST(WebViewEvents, StalledViewerNeverHoldsUpPublishOrOtherViewers) {
 
   // The healthy viewer gets the last sample (older ones may be dropped for
   // it too if it fell behind, but never the newest).
-  auto is_last = [](const SseEvent& e) {
-    return e.event.empty() && json::parse(e.data)["n"] == kSamples - 1;
-  };
-  const auto events = healthy.read_until(1, is_last, 30.0);
+  reading.join();
   EXPECT_EQ(std::count_if(events.begin(), events.end(), is_last), 1);
   // The stalled viewer's queue overflowed: its oldest samples were dropped.
   EXPECT_GT(view->stats().dropped, static_cast<std::uint64_t>(kSamples / 2));
