@@ -831,4 +831,49 @@ Result<Plan> time_plan(const RigDescription& rig, const Builder& b, const Rotati
 
 }  // namespace
 
+Result<Plan> plan_from_samples(const RigDescription& rig, std::vector<PlanSample> samples,
+                               double period_s, PlanMode mode) {
+  if (samples.empty()) {
+    return Error{ErrorCode::out_of_range, "a plan needs at least one sample"};
+  }
+  if (!(period_s >= kMinPeriod_s && period_s <= kMaxPeriod_s)) {
+    return Error{ErrorCode::out_of_range, "the period " + std::to_string(period_s) +
+                                              " s is outside [" + std::to_string(kMinPeriod_s) +
+                                              ", " + std::to_string(kMaxPeriod_s) + "] s"};
+  }
+  if (samples.size() > kMaxPlanSamples) {
+    return Error{ErrorCode::out_of_range, std::to_string(samples.size()) +
+                                              " samples, more than a plan may have (" +
+                                              std::to_string(kMaxPlanSamples) + ")"};
+  }
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    samples[k].t_s = static_cast<double>(k) * period_s;
+  }
+  JointAngles peak_speed{};
+  JointAngles peak_accel{};
+  const std::string failure = check_samples(rig, samples, period_s, peak_speed, peak_accel);
+  if (!failure.empty()) {
+    std::string where;
+    for (std::size_t k = 0; k < samples.size() && where.empty(); ++k) {
+      if (!within_limits(rig, samples[k].angles_rad)) {
+        where = "at t = " + std::to_string(samples[k].t_s) + " s: ";
+      }
+    }
+    if (const std::vector<Excess> excess = find_excess(rig, samples, period_s);
+        where.empty() && !excess.empty()) {
+      where = "at t = " + std::to_string(samples[excess.front().sample].t_s) + " s: ";
+    }
+    return Error{ErrorCode::out_of_range, where + failure};
+  }
+  const Mechanism mech = mechanism_of(rig);
+  const Rotation q_start = forward_kinematics(mech, samples.front().angles_rad);
+  const Rotation q_target = forward_kinematics(mech, samples.back().angles_rad);
+  SwingSpin split;
+  if (auto d = decompose(q_target * q_start.inverse(), q_start * humerus_long_axis())) {
+    split = *d;
+  }
+  return PlanAccess::make(std::move(samples), period_s, q_target, split, mode, peak_speed,
+                          peak_accel);
+}
+
 }  // namespace swingspin

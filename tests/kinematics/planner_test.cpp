@@ -739,5 +739,61 @@ TEST(PlanJointMove, RefusesANonFiniteTarget) {
   EXPECT_EQ(plan.error().code, ErrorCode::non_finite);
 }
 
+// plan_from_samples: samples made elsewhere (a recording's playback),
+// checked against the limits as every plan is. A parabolic blend (joint 1
+// accelerating at a, then braking at a, rest to rest) has its peak speed a
+// T/2 and its second differences a dt^2: the exact figures.
+std::vector<PlanSample> blend(double accel_rad_s2, double half_s, double dt) {
+  std::vector<PlanSample> out;
+  const auto n = static_cast<std::size_t>(std::lround(2.0 * half_s / dt));
+  for (std::size_t k = 0; k <= n; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    const double x = t <= half_s ? 0.5 * accel_rad_s2 * t * t
+                                 : accel_rad_s2 * half_s * half_s -
+                                       0.5 * accel_rad_s2 * (2.0 * half_s - t) * (2.0 * half_s - t);
+    PlanSample s;
+    s.angles_rad = {x, 0.0, 0.0};
+    out.push_back(s);
+  }
+  return out;
+}
+
+TEST(PlanFromSamples, AcceptsSamplesWithinTheLimitsWithTheirPeaks) {
+  const RigDescription rig = test::gimbal_rig();
+  const double dt = 0.01;
+  const double a = 0.5 * rig.joints[0].max_accel_rad_s2;
+  auto plan = plan_from_samples(rig, blend(a, 0.2, dt), dt);
+  ASSERT_TRUE(plan) << plan.error().message;
+  EXPECT_EQ(plan->ticks(), 41U);
+  EXPECT_NEAR(plan->duration_s(), 0.4, 1e-12);
+  EXPECT_NEAR(plan->samples()[7].t_s, 0.07, 1e-12);
+  // The largest one-tick difference: the step that ends at the peak speed
+  // a T/2, less half a tick's acceleration.
+  EXPECT_NEAR(plan->peak_speed_rad_s()[0], a * (0.2 - 0.5 * dt), 1e-9);
+  EXPECT_NEAR(plan->peak_accel_rad_s2()[0], a, 1e-6);
+  EXPECT_NEAR(plan->target().angular_distance_rad(fk(rig, plan->final_angles_rad())), 0.0, 1e-12);
+}
+
+TEST(PlanFromSamples, RefusesASampleOverALimitNamingTheTimeAndTheJoint) {
+  const RigDescription rig = test::gimbal_rig();
+  const double dt = 0.01;
+  // Accelerating at 1.5 times joint 1's limit.
+  auto plan = plan_from_samples(rig, blend(1.5 * rig.joints[0].max_accel_rad_s2, 0.1, dt), dt);
+  ASSERT_FALSE(plan);
+  EXPECT_EQ(plan.error().code, ErrorCode::out_of_range);
+  EXPECT_NE(plan.error().message.find("joint 1"), std::string::npos) << plan.error().message;
+  EXPECT_NE(plan.error().message.find("at t = 0.0"), std::string::npos) << plan.error().message;
+  // A sample outside the joint's range, and no samples at all.
+  std::vector<PlanSample> outside(3);
+  outside[1].angles_rad[1] = rig.joints[1].max_rad + 1e-3;
+  outside[2].angles_rad[1] = rig.joints[1].max_rad + 1e-3;
+  auto refused = plan_from_samples(rig, outside, 1.0);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("at t = 1.0"), std::string::npos)
+      << refused.error().message;
+  EXPECT_FALSE(plan_from_samples(rig, {}, dt));
+  EXPECT_FALSE(plan_from_samples(rig, blend(1.0, 0.1, dt), 0.0));
+}
+
 }  // namespace
 }  // namespace swingspin

@@ -134,4 +134,17 @@ Result<Plan> plan_motion(const RigDescription& rig, const JointAngles& current_r
 Result<Plan> plan_joint_move(const RigDescription& rig, const JointAngles& current_rad,
                              const JointAngles& target_rad, const PlanOptions& options = {});
 
+/// A plan made elsewhere from its samples, one per `period_s` from t = 0
+/// (playback of a recorded movement: rig/playback.hpp), checked as every
+/// plan is: finite, within the joint limits, and within every joint's speed
+/// and acceleration limits on every sample (finite differences, the
+/// acceleration from the samples on either side; the first and the last
+/// sample count as at rest). Each sample's t_s is set to its tick's time.
+/// Errors: out_of_range for no samples, a period outside [kMinPeriod_s,
+/// kMaxPeriod_s], more than kMaxPlanSamples, or a sample that breaks a
+/// limit (naming its time, the joint and the limit). target() is the last
+/// sample's orientation; swing_spin() splits the net rotation.
+Result<Plan> plan_from_samples(const RigDescription& rig, std::vector<PlanSample> samples,
+                               double period_s, PlanMode mode = PlanMode::joint);
+
 }  // namespace swingspin
