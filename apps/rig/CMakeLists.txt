@@ -18,6 +18,7 @@ add_library(swingspin_rig STATIC
   src/mirror.cpp
   src/mirror_loop.cpp
   src/motions.cpp
+  src/playback.cpp
   src/readout.cpp
   src/replay_source.cpp
   src/sample_loop.cpp

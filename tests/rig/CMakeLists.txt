@@ -9,6 +9,7 @@ swingspin_gtest(rig_tests
   lesson_test.cpp
   mirror_test.cpp
   motions_test.cpp
+  playback_test.cpp
   readout_test.cpp
   rig_sensor_test.cpp
   sample_loop_test.cpp
