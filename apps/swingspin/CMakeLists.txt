@@ -20,6 +20,7 @@ add_library(swingspin_cli STATIC
   jog_keys.cpp
   mirror_cmd.cpp
   mqtt_options.cpp
+  playback_cmd.cpp
   readout_cmd.cpp
   readout_loop.cpp
   readout_view.cpp

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <optional>
 
+#include "playback_cmd.hpp"
 #include "report.hpp"
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/frame_solve.hpp"
@@ -205,6 +206,9 @@ void progress_line(const MoveProgress& p) {
 }  // namespace
 
 int run_drive(const DriveOptions& options) {
+  if (!options.recording_path.empty()) {
+    return run_playback(options);
+  }
   auto mode = parse_plan_mode(options.mode);
   if (!mode) {
     return fail(options, 2, "--mode: " + mode.error().message, mode.error().code);

@@ -15,6 +15,9 @@ struct DriveOptions {
   std::vector<double> axis_angle;  ///< x, y, z, angle_deg (from the zero pose)
   std::vector<double> frame;       ///< F1, F2, F3 (9 numbers, thorax coordinates)
   std::string sequence_path;       ///< "-": standard input
+  /// Play a recorded movement (a `readout --record` file): playback_cmd.hpp.
+  std::string recording_path;
+  double speed = 1.0;  ///< with recording_path: times the recorded pace
   /// Plan and check every move, print what each would do, move nothing.
   bool check = false;
   std::string mode = "swing_then_spin";

@@ -155,6 +155,13 @@ int main(int argc, char** argv) {
       ->expected(9);
   drive->add_option("--sequence", drive_options.sequence_path,
                     "Run a sequence file (see sequences/README.md); - reads standard input");
+  drive->add_option("--recording", drive_options.recording_path,
+                    "Play a recorded movement (a `readout --record` file, calibrated as "
+                    "recorded): slowed where the joints' limits demand it, clamped where out "
+                    "of reach, both reported (docs/PLAYBACK.md)");
+  drive->add_option("--speed", drive_options.speed, "With --recording: times the recorded pace")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 100.0));
   drive->add_flag("--check", drive_options.check,
                   "Plan and check every move (limits, speeds), print what each would do "
                   "and move nothing; exit 0 only when all of them would run");
