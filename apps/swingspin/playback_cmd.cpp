@@ -80,7 +80,7 @@ void print_facts(const DriveOptions& o, const RigDescription& rig, const rig::Pl
     j["clamped"] = clamped;
     j["damped_rows"] = pp.damped_rows;
     j["max_damped_error_deg"] = rad_to_deg(pp.max_damped_error_rad);
-    j["start"] = json::pose_json(pp.approach.target());
+    j["first_row"] = json::pose_json(pp.approach.target());
     std::cout << j.dump() << '\n' << std::flush;
     return;
   }

@@ -43,6 +43,13 @@ add_test(NAME lesson_e2e
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(lesson_e2e PROPERTIES TIMEOUT 600)
 
+# `drive --recording` as a user runs it: a readout recording checked and
+# played on the in-process simulated rig.
+add_test(NAME playback_app_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/playback_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(playback_app_e2e PROPERTIES TIMEOUT 300)
+
 # `swingspin mirror` as a user runs it: in process, and over ptys (`swingspin
 # sim --student-arm`: a student's BNO055 and the model's Maestro).
 add_test(NAME mirror_app_e2e

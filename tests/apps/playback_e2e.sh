@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# End-to-end checks of `swingspin drive --recording` with the real binary on
+# the in-process simulated rig: a recording made by `readout --record`
+# (the simulated rig's circumduction) is checked (--check: what is slowed,
+# nothing moved) and played, at the recorded pace and faster; bad input is
+# refused before anything moves.
+#
+#   bash tests/apps/playback_e2e.sh /path/to/swingspin /path/to/repo
+#
+# Prints one line per check (ok / FAIL), then "playback_e2e: N passed, M
+# failed"; exits 0 when every check passed. Needs jq. Everything runs on the
+# simulated clock: nothing waits for time to pass.
+set -uo pipefail
+
+prog=playback_e2e
+if (($# != 2)); then
+  printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
+  exit 2
+fi
+bin=$1
+repo=$2
+if ! command -v jq > /dev/null; then
+  printf '%s: jq is needed to read the JSON lines (apt-get install jq)\n' "$prog" >&2
+  exit 1
+fi
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+passed=0
+failed=0
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+    printf 'ok   %s\n' "$name"
+  else
+    failed=$((failed + 1))
+    printf 'FAIL %s\n' "$name"
+  fi
+}
+
+rig=$repo/rigs/gimbal_yxy.toml
+rec=$tmp/circ.csv
+"$bin" readout --rig "$rig" --motion circumduction --duration 4 --record "$rec" --json \
+  > /dev/null 2> "$tmp/rec.err"
+check "readout --record writes a recording" test -s "$rec"
+rows=$(grep -c '^[0-9]' "$rec")
+
+"$bin" drive --rig "$rig" --recording "$rec" --check --json > "$tmp/check.jsonl" 2> "$tmp/check.err"
+check "--check: exit status 0" test $? -eq 0
+check "--check: one playback_check event with every row, calibrated as recorded" \
+  bash -c "jq -e --argjson rows $rows '.event == \"playback_check\" and .rows == \$rows and .calibrated and .speed == 1 and (.clamped | length) == 0' '$tmp/check.jsonl' > /dev/null"
+check "--check: the planned peaks are within the rig's limits" \
+  bash -c "jq -e '[range(3) as \$i | .peak_speed_deg_s[\$i] <= .max_speed_deg_s[\$i] and .peak_accel_deg_s2[\$i] <= .max_accel_deg_s2[\$i] * (1 + 1e-9)] | all' '$tmp/check.jsonl' > /dev/null"
+
+"$bin" drive --rig "$rig" --recording "$rec" --check --speed 4 --json > "$tmp/fast.jsonl" 2> /dev/null
+check "--check --speed 4: slowed somewhere, each span below 4x, and shorter than at 1x" \
+  bash -c "jq -e '(.slowed | length) > 0 and ([.slowed[] | .pace < 4] | all)' '$tmp/fast.jsonl' > /dev/null && test \$(jq -n --slurpfile a '$tmp/fast.jsonl' --slurpfile b '$tmp/check.jsonl' '\$a[0].playback_s < \$b[0].playback_s')  = true"
+
+"$bin" drive --rig "$rig" --recording "$rec" --check > "$tmp/check.txt" 2>&1
+check "--check in words: says nothing moved" grep -q 'nothing moved' "$tmp/check.txt"
+
+"$bin" drive --rig "$rig" --recording "$rec" --speed 2 --json > "$tmp/play.jsonl" 2> "$tmp/play.err"
+check "played at 2x: exit status 0" test $? -eq 0
+# The last row's recorded ISB angles, against where the model ended.
+IFS=, read -r -a last < <(grep '^[0-9]' "$rec" | tail -n 1)
+check "played: the model ends at the recording's last pose (ISB within 1.5 deg)" \
+  bash -c "tail -n 1 '$tmp/play.jsonl' | jq -e --argjson p ${last[18]} --argjson e ${last[19]} '.event == \"summary\" and ((.end.isb.plane_deg - \$p) | fabs) < 1.5 and ((.end.isb.elevation_deg - \$e) | fabs) < 1.5' > /dev/null"
+
+# Bad input: refused before anything moves.
+{
+  head -n 20 "$rec"
+  grep '^[0-9]' "$rec" | sed -n 5p
+} > "$tmp/back.csv"
+"$bin" drive --rig "$rig" --recording "$tmp/back.csv" --check > /dev/null 2> "$tmp/back.err"
+status=$?
+check "a recording whose time goes back fails (1), naming file:line" \
+  bash -c "test $status -eq 1 && grep -q 'back.csv:[0-9]*: t_s' '$tmp/back.err'"
+"$bin" drive --rig "$rig" --recording "$tmp/none.csv" > /dev/null 2> "$tmp/none.err"
+status=$?
+check "a missing recording fails (1), naming it" \
+  bash -c "test $status -eq 1 && grep -q none.csv '$tmp/none.err'"
+"$bin" drive --rig "$rig" --recording "$rec" --isb 0 30 0 > /dev/null 2>&1
+check "--recording with a target is a usage error (2)" test $? -eq 2
+
+printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
+((failed == 0))
