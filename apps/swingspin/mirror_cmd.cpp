@@ -40,6 +40,17 @@ int fail(const std::string& message, int code) {
 
 /// A line on standard input (the key that resumes after a long gap),
 /// without blocking.
+/// A --record row: the student's sample as the readout records it, and the
+/// model's pose as it stands when the sample is handed over (between ticks:
+/// measured, or the last command on hobby servos).
+readout_io::RecordingRow record_row(const rig::SourceSample& sample, const AnatomicalReadout& a,
+                                    rig::RigSession& session) {
+  readout_io::RecordingRow row{sample.t_s, sample.q_world_imu, sample.q_world_thorax_imu,
+                               sample.raw, rig::displayed_angles(a)};
+  row.q_thorax_humerus_model = session.measured_orientation();
+  return row;
+}
+
 bool enter_pressed() {
   pollfd p{STDIN_FILENO, POLLIN, 0};
   if (::poll(&p, 1, 0) <= 0 || (p.revents & POLLIN) == 0) {
@@ -107,7 +118,10 @@ CLI::App* add_mirror_command(CLI::App& app, MirrorCmdOptions& o) {
                   "Calibration file from `swingspin calibrate` (the student's sensor)");
   sub->add_flag("--json", o.json, "One JSON object per report, flushed (docs/MIRROR.md)");
   sub->add_option("--record", o.record_path,
-                  "Write the student's samples to this CSV file (the readout's format)");
+                  "Write every sample of the student, and the model's pose when it came, to "
+                  "this CSV file (the readout's format with the model's columns; an existing "
+                  "file is kept unless --force)");
+  sub->add_flag("--force", o.force, "Replace an existing --record file");
   sub->add_option("--rate-hz", o.rate_hz, "Control loop rate")
       ->capture_default_str()
       ->check(CLI::Range(20.0, 1000.0));
@@ -193,7 +207,8 @@ int run_mirror(const MirrorCmdOptions& options) {
     header.source = src.description();
     header.calibration = calibration ? options.calibration_path : std::string();
     header.mounting = setup.pipeline.mounting();
-    auto w = readout_io::RecordingWriter::create(options.record_path, header);
+    header.model_columns = true;
+    auto w = readout_io::RecordingWriter::create(options.record_path, header, options.force);
     if (!w) {
       return fail(w.error().message, 1);
     }
@@ -218,8 +233,7 @@ int run_mirror(const MirrorCmdOptions& options) {
   config.key_pressed = enter_pressed;
   if (recorder) {
     config.on_sample = [&](const rig::SourceSample& sample, const AnatomicalReadout& a) {
-      return recorder->write({sample.t_s, sample.q_world_imu, sample.q_world_thorax_imu, sample.raw,
-                              rig::displayed_angles(a)});
+      return recorder->write(record_row(sample, a, s));
     };
   }
   Status record_status;

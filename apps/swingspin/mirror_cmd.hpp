@@ -26,7 +26,8 @@ struct MirrorCmdOptions {
   int servo_baud = 0;
   std::string calibration_path;
   bool json = false;
-  std::string record_path;
+  std::string record_path;  ///< the student's and the model's pose per sample
+  bool force = false;       ///< replace an existing record_path
   double rate_hz = 100.0;   ///< control loop
   double report_hz = 10.0;  ///< terminal / JSON lines
   double duration_s = 0.0;  ///< rig time; 0: until Ctrl-C

@@ -2,8 +2,9 @@
 # End-to-end checks of `swingspin drive --recording` with the real binary on
 # the in-process simulated rig: a recording made by `readout --record`
 # (the simulated rig's circumduction) is checked (--check: what is slowed,
-# nothing moved) and played, at the recorded pace and faster; bad input is
-# refused before anything moves.
+# nothing moved) and played, at the recorded pace and faster; a `mirror
+# --record` file (the model's columns) reads back; bad input is refused
+# before anything moves.
 #
 #   bash tests/apps/playback_e2e.sh /path/to/swingspin /path/to/repo
 #
@@ -67,6 +68,26 @@ check "played at 2x: exit status 0" test $? -eq 0
 IFS=, read -r -a last < <(grep '^[0-9]' "$rec" | tail -n 1)
 check "played: the model ends at the recording's last pose (ISB within 1.5 deg)" \
   bash -c "tail -n 1 '$tmp/play.jsonl' | jq -e --argjson p ${last[18]} --argjson e ${last[19]} '.event == \"summary\" and ((.end.isb.plane_deg - \$p) | fabs) < 1.5 and ((.end.isb.elevation_deg - \$e) | fabs) < 1.5' > /dev/null"
+
+# mirror --record: the student's rows with the model's columns, read back by
+# replay and by drive --recording; an existing file is kept unless --force.
+mrec=$tmp/mirror.csv
+"$bin" mirror --duration 2 --record "$mrec" --json > "$tmp/mirror.jsonl" 2> "$tmp/mirror.err"
+check "mirror --record: exit status 0" test $? -eq 0
+check "mirror --record: the model's columns after the readout's" \
+  grep -q '^t_s,.*,spin_deg,model_q_thorax_humerus_w,model_q_thorax_humerus_x,model_q_thorax_humerus_y,model_q_thorax_humerus_z$' "$mrec"
+check "mirror --record: every sample, each with the model's pose (four numbers)" \
+  bash -c "n=\$(grep -c '^[0-9]' '$mrec'); test \$n -gt 100 && test \$(grep '^[0-9]' '$mrec' | awk -F, 'NF == 27 && \$24 != \"\" && \$27 != \"\"' | wc -l) -eq \$n"
+check "mirror --record: the file reads back (replay --export-mot)" \
+  "$bin" replay "$mrec" --export-mot "$tmp/mirror.mot"
+check "mirror --record: drive --recording --check plays it" \
+  bash -c "'$bin' drive --recording '$mrec' --check --json | jq -e '.event == \"playback_check\" and .rows > 100' > /dev/null"
+"$bin" mirror --duration 0.5 --record "$mrec" > /dev/null 2> "$tmp/kept.err"
+status=$?
+check "mirror --record: an existing file is kept (1) unless --force" \
+  bash -c "test $status -eq 1 && grep -q 'force' '$tmp/kept.err'"
+"$bin" mirror --duration 0.5 --record "$mrec" --force > /dev/null 2>&1
+check "mirror --record --force replaces it" test $? -eq 0
 
 # Bad input: refused before anything moves.
 {

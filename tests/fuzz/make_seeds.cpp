@@ -186,6 +186,32 @@ int main(int argc, char** argv) {
   in.close();
   seed_text("recording", "four_rows", recording.str());
   fs::remove(tmp);
+
+  // A mirror's recording: the model's columns, given and empty.
+  {
+    swingspin::readout_io::RecordingHeader h;
+    h.created_utc = "2025-01-31T12:00:00Z";
+    h.source = "simulated student arm";
+    h.model_columns = true;
+    auto w = swingspin::readout_io::RecordingWriter::create(tmp.string(), h);
+    for (int k = 0; k < 3; ++k) {
+      swingspin::readout_io::RecordingRow row;
+      row.t_s = 0.01 * k;
+      row.q_world_imu = turn(1, 0, 0, 10.0 * k);
+      row.angles = swingspin::readout_io::RecordedAngles{0.1, 0.2, 0.3, 0.2, 0.1};
+      if (k != 1) {
+        row.q_thorax_humerus_model = turn(0, 0, 1, 9.0 * k);
+      }
+      static_cast<void>(w->write(row));
+    }
+    static_cast<void>(w->close());
+  }
+  std::ifstream in_model(tmp, std::ios::binary);
+  std::ostringstream mirror_recording;
+  mirror_recording << in_model.rdbuf();
+  in_model.close();
+  seed_text("recording", "mirror_model_columns", mirror_recording.str());
+  fs::remove(tmp);
   std::printf("seeds written to %s\n", root.c_str());
   return 0;
 }

@@ -46,6 +46,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (row.q_world_thorax_imu) {
       check_unit(*row.q_world_thorax_imu, "q_world_thorax_imu");
     }
+    FUZZ_CHECK(rec->header.model_columns || !row.q_thorax_humerus_model,
+               "a model's pose without the model's columns");
+    if (row.q_thorax_humerus_model) {
+      check_unit(*row.q_thorax_humerus_model, "q_thorax_humerus_model");
+    }
     if (row.raw) {
       FUZZ_CHECK(row.raw->accel_mps2.allFinite() && row.raw->gyro_rad_s.allFinite(), "raw");
     }

@@ -437,5 +437,78 @@ TEST(MotionFile, ATimeTooLargeForTheBufferIsWrittenWhole) {
   EXPECT_GT(std::string(expected).size(), 64U) << "the case is beyond the 64-byte buffer";
 }
 
+// The model's columns (mirror --record): the student's rows as before and
+// the model's pose read back to the bit, empty where a row has none; an
+// older reader's 23 columns still read; a model's pose in a file without
+// its columns is refused, nothing written; a model group given in part is
+// an error naming the line and the column.
+TEST(Recording, TheModelsColumnsRoundTripToTheBit) {
+  TempDir dir;
+  const std::string path = dir.file("mirror.csv");
+  readout_io::RecordingHeader h = header();
+  h.model_columns = true;
+  std::vector<readout_io::RecordingRow> rows;
+  for (int i = 0; i < 6; ++i) {
+    readout_io::RecordingRow r = row(i, (i & 1) != 0, (i & 2) != 0, false, true);
+    if (i != 3) {
+      r.q_thorax_humerus_model = axis_angle_deg(Eigen::Vector3d(1, -1, 2), 7.5 * i + 0.1);
+    }
+    rows.push_back(r);
+  }
+  {
+    auto w = readout_io::RecordingWriter::create(path, h);
+    ASSERT_TRUE(w.has_value()) << w.error().message;
+    for (const auto& r : rows) {
+      ASSERT_TRUE(w->write(r));
+    }
+    ASSERT_TRUE(w->close());
+  }
+  auto back = readout_io::read_recording(path);
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  EXPECT_TRUE(back->header.model_columns);
+  ASSERT_EQ(back->rows.size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    SCOPED_TRACE(i);
+    expect_same_row(rows[i], back->rows[i]);
+    ASSERT_EQ(back->rows[i].q_thorax_humerus_model.has_value(), i != 3);
+    if (i != 3) {
+      expect_same_rotation_bits(*rows[i].q_thorax_humerus_model,
+                                *back->rows[i].q_thorax_humerus_model);
+    }
+  }
+  const std::string text = slurp(path);
+  EXPECT_NE(text.find(",spin_deg,model_q_thorax_humerus_w,model_q_thorax_humerus_x,"
+                      "model_q_thorax_humerus_y,model_q_thorax_humerus_z\n"),
+            std::string::npos);
+
+  // The model group given in part: the first row's z emptied.
+  const std::size_t first_row = text.find('\n', text.find(",model_q_thorax_humerus_z")) + 1;
+  const std::size_t row_end = text.find('\n', first_row);
+  const std::size_t last_comma = text.rfind(',', row_end);
+  std::string partial = text;
+  partial.erase(last_comma + 1, row_end - last_comma - 1);
+  auto p = readout_io::parse_recording(partial, "mirror.csv");
+  ASSERT_FALSE(p.has_value());
+  EXPECT_NE(p.error().message.find("column model_q_thorax_humerus_z: empty while the rest"),
+            std::string::npos)
+      << p.error().message;
+
+  // Without the model's columns: such a row is refused, and 23 fields read.
+  const std::string plain = dir.file("plain.csv");
+  auto w = readout_io::RecordingWriter::create(plain, header());
+  ASSERT_TRUE(w.has_value());
+  auto refused = w->write(rows[0]);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, ErrorCode::out_of_range);
+  EXPECT_EQ(w->rows_written(), 0U);
+  ASSERT_TRUE(w->write(rows[3]));
+  ASSERT_TRUE(w->close());
+  auto plain_back = readout_io::read_recording(plain);
+  ASSERT_TRUE(plain_back.has_value()) << plain_back.error().message;
+  EXPECT_FALSE(plain_back->header.model_columns);
+  ASSERT_EQ(plain_back->rows.size(), 1U);
+  EXPECT_FALSE(plain_back->rows[0].q_thorax_humerus_model.has_value());
+}
+
 }  // namespace
 }  // namespace swingspin::readout_test

@@ -39,7 +39,20 @@ const std::array<std::string_view, kRecordingColumnCount> kRecordingColumns = {
     "spin_deg",
 };
 
+const std::array<std::string_view, kModelColumnCount> kModelColumns = {
+    "model_q_thorax_humerus_w",
+    "model_q_thorax_humerus_x",
+    "model_q_thorax_humerus_y",
+    "model_q_thorax_humerus_z",
+};
+
 namespace {
+
+/// Column c's name: the recording's, then the model's.
+std::string_view column_name(std::size_t c) {
+  return c < kRecordingColumnCount ? kRecordingColumns[c]
+                                   : kModelColumns[c - kRecordingColumnCount];
+}
 
 constexpr std::string_view kMagic = "# swingspin recording ";
 constexpr double kFileUnitTolerance = 1e-6;
@@ -54,6 +67,7 @@ constexpr Group kAccelGroup{9, 3};
 constexpr Group kGyroGroup{12, 3};
 constexpr Group kMagGroup{15, 3};
 constexpr Group kAnglesGroup{18, 5};
+constexpr Group kModelGroup{kRecordingColumnCount, kModelColumnCount};
 
 void append_number(std::string& line, double v) {
   std::array<char, 32> buf{};
@@ -210,7 +224,7 @@ class RowParser {
 
   [[nodiscard]] Error error(std::size_t column, std::string_view what) const {
     return located(ErrorCode::parse, source_, line_,
-                   "column " + std::string(kRecordingColumns[column]) + ": " + std::string(what));
+                   "column " + std::string(column_name(column)) + ": " + std::string(what));
   }
   [[nodiscard]] std::size_t line() const { return line_; }
 
@@ -231,12 +245,14 @@ class RowParser {
   std::size_t line_;
 };
 
-Result<RecordingRow> parse_row(std::string_view text, const std::string& source, std::size_t line) {
+Result<RecordingRow> parse_row(std::string_view text, const std::string& source, std::size_t line,
+                               bool model_columns) {
   const std::vector<std::string_view> fields = split(text, ',');
-  if (fields.size() != kRecordingColumnCount) {
-    return located(ErrorCode::parse, source, line,
-                   "expected " + std::to_string(kRecordingColumnCount) + " fields, got " +
-                       std::to_string(fields.size()));
+  const std::size_t expected = kRecordingColumnCount + (model_columns ? kModelColumnCount : 0);
+  if (fields.size() != expected) {
+    return located(
+        ErrorCode::parse, source, line,
+        "expected " + std::to_string(expected) + " fields, got " + std::to_string(fields.size()));
   }
   const RowParser p(fields, source, line);
   RecordingRow row;
@@ -304,6 +320,19 @@ Result<RecordingRow> parse_row(std::string_view text, const std::string& source,
   if (*has_angles) {
     row.angles = RecordedAngles{deg_to_rad(v[0]), deg_to_rad(v[1]), deg_to_rad(v[2]),
                                 deg_to_rad(v[3]), deg_to_rad(v[4])};
+  }
+  if (model_columns) {
+    auto has_model = p.group(kModelGroup, q.data());
+    if (!has_model) {
+      return has_model.error();
+    }
+    if (*has_model) {
+      auto r = to_rotation(q, kModelColumns[0]);
+      if (!r) {
+        return located(r.error().code, source, line, "column " + r.error().message);
+      }
+      row.q_thorax_humerus_model = *r;
+    }
   }
   return row;
 }
@@ -390,6 +419,7 @@ Result<RecordingWriter> RecordingWriter::create(const std::string& path,
     return Error{ErrorCode::io, "cannot create recording " + path + ": " + std::strerror(errno)};
   }
   RecordingWriter w(path, f);
+  w.model_columns_ = header.model_columns;
   w.line_.reserve(512);
   std::string text;
   text += kMagic;
@@ -417,6 +447,12 @@ Result<RecordingWriter> RecordingWriter::create(const std::string& path,
     }
     text += kRecordingColumns[i];
   }
+  if (header.model_columns) {
+    for (const std::string_view name : kModelColumns) {
+      text += ',';
+      text += name;
+    }
+  }
   text += '\n';
   if (std::fwrite(text.data(), 1, text.size(), f) != text.size() || std::fflush(f) != 0) {
     return Error{ErrorCode::io, "cannot write recording " + path + ": " + std::strerror(errno)};
@@ -431,6 +467,11 @@ Status RecordingWriter::write(const RecordingRow& row) {
   if (!row_finite(row)) {
     return Error{ErrorCode::out_of_range,
                  "recording " + path_ + ": a row with a non-finite value was not written"};
+  }
+  if (row.q_thorax_humerus_model && !model_columns_) {
+    return Error{ErrorCode::out_of_range, "recording " + path_ +
+                                              ": a row with the model's pose, in a file "
+                                              "created without the model's columns"};
   }
   line_.clear();
   append_number(line_, row.t_s);
@@ -461,6 +502,14 @@ Status RecordingWriter::write(const RecordingRow& row) {
     append_fields(line_, deg.data(), 5);
   } else {
     append_empty(line_, 5);
+  }
+  if (model_columns_) {
+    if (row.q_thorax_humerus_model) {
+      const auto m = row.q_thorax_humerus_model->wxyz();
+      append_fields(line_, m.data(), 4);
+    } else {
+      append_empty(line_, 4);
+    }
   }
   line_ += '\n';
   if (std::fwrite(line_.data(), 1, line_.size(), file_.get()) != line_.size() ||
@@ -528,15 +577,18 @@ Result<Recording> parse_recording(std::string_view text, const std::string& sour
     }
     if (!seen_columns) {
       const std::vector<std::string_view> names = split(line, ',');
-      bool match = names.size() == kRecordingColumnCount;
-      for (std::size_t i = 0; match && i < kRecordingColumnCount; ++i) {
-        match = names[i] == kRecordingColumns[i];
+      const bool model = names.size() == kRecordingColumnCount + kModelColumnCount;
+      bool match = names.size() == kRecordingColumnCount || model;
+      for (std::size_t i = 0; match && i < names.size(); ++i) {
+        match = names[i] == column_name(i);
       }
       if (!match) {
         return located(ErrorCode::parse, source_name, line_no,
                        "the column names are not those of recording format 1 (t_s,"
-                       "q_world_imu_w,...,spin_deg)");
+                       "q_world_imu_w,...,spin_deg, and with the model's columns "
+                       "model_q_thorax_humerus_w,...,model_q_thorax_humerus_z)");
       }
+      out.header.model_columns = model;
       seen_columns = true;
       continue;
     }
@@ -548,7 +600,7 @@ Result<Recording> parse_recording(std::string_view text, const std::string& sour
     if (line.empty()) {
       continue;
     }
-    auto row = parse_row(line, source_name, line_no);
+    auto row = parse_row(line, source_name, line_no, out.header.model_columns);
     if (!row) {
       return row.error();
     }

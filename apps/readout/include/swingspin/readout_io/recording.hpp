@@ -24,6 +24,13 @@
 // (the readout, as displayed). A group that a sample lacks is left empty
 // (all its fields, never some).
 //
+// The model's columns (RecordingHeader::model_columns, `swingspin mirror
+// --record`): four more at the end of each row, model_q_thorax_humerus_w..z
+// (kModelColumns), the model's pose when the sample arrived (measured, or
+// the last command on hobby servos); empty in a row without it. A reader
+// takes the column names line as it comes: the 23 names, or the 23 and the
+// model's 4 (still format 1: older files read as before).
+//
 // Durability: the writer flushes each row to the operating system as it is
 // written (one write per row, about 250 bytes; at 200 Hz about 50 kB/s), so
 // a killed program loses at most the row being written. It does not fsync.
@@ -66,6 +73,8 @@ inline constexpr int kRecordingFormat = 1;
 inline constexpr std::size_t kMaxRecordingFileBytes = std::size_t{256} << 20U;
 inline constexpr std::size_t kRecordingColumnCount = 23;
 extern const std::array<std::string_view, kRecordingColumnCount> kRecordingColumns;
+inline constexpr std::size_t kModelColumnCount = 4;
+extern const std::array<std::string_view, kModelColumnCount> kModelColumns;
 
 /// The readout as displayed, radians (written in degrees).
 struct RecordedAngles {
@@ -83,6 +92,8 @@ struct RecordingRow {
   /// The raw sample (its t_s is not written: the row's is).
   std::optional<RawImuSample> raw;
   std::optional<RecordedAngles> angles;
+  /// The model's q_thorax_humerus (files with the model's columns only).
+  std::optional<Rotation> q_thorax_humerus_model = std::nullopt;
   /// The file line the row was read from (1-based); 0 for a row not read
   /// from a file. The writer ignores it.
   std::size_t line = 0;
@@ -95,6 +106,8 @@ struct RecordingHeader {
   std::string calibration;
   /// The mounting the readout used, when calibrated.
   std::optional<SensorMounting> mounting;
+  /// The rows carry the model's pose (the model's columns, mirror --record).
+  bool model_columns = false;
 };
 
 class RecordingWriter {
@@ -106,8 +119,9 @@ class RecordingWriter {
                                         bool replace = true);
 
   /// One row, flushed. io on a failed write; out_of_range for a row with a
-  /// non-finite value, or angles that are not finite in degrees (nothing is
-  /// written then).
+  /// non-finite value, angles that are not finite in degrees, or a model's
+  /// pose in a file created without the model's columns (nothing is written
+  /// then).
   Status write(const RecordingRow& row);
   /// Flushes and closes (also done by the destructor, ignoring errors).
   Status close();
@@ -125,6 +139,7 @@ class RecordingWriter {
   std::unique_ptr<std::FILE, FileCloser> file_;
   std::string line_;  ///< reused for each row
   std::uint64_t rows_ = 0;
+  bool model_columns_ = false;
 };
 
 struct Recording {
