@@ -413,6 +413,14 @@ TEST(Playback, ARecordingThatTurnsBackInTimeOrHasOneRowIsRefusedNamingTheLine) {
   auto pp = plan_playback(rig, {}, poses, {}, "rec.csv");
   ASSERT_FALSE(pp);
   EXPECT_NE(pp.error().message.find("rec.csv:17:"), std::string::npos) << pp.error().message;
+  // Two rows are enough: from rest to rest between them.
+  poses.resize(2);
+  poses[1].t_s = 0.5;
+  pp = plan_playback(rig, raise_and_lower(4.0)(0.0), poses, {}, "rec.csv");
+  ASSERT_TRUE(pp) << pp.error().message;
+  EXPECT_TRUE(std::isfinite(pp->playback.duration_s()));
+  EXPECT_GE(pp->playback.duration_s(), 0.5);
+  EXPECT_LE(pp->playback.duration_s(), 1.0 + 0.01);
   poses.resize(1);
   pp = plan_playback(rig, {}, poses, {}, "rec.csv");
   ASSERT_FALSE(pp);

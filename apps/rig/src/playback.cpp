@@ -351,7 +351,10 @@ Result<PlaybackPlan> plan_playback(const RigDescription& rig, const JointAngles&
       for (std::size_t i = 0; i < 3; ++i) {
         move = std::max(move, std::abs(p[k][i] - p[k - 1][i]));
       }
-      const auto pieces = static_cast<std::size_t>(std::ceil(move / kMaxJointStepRad));
+      // Two rows alone get a point between them all the same: the pace
+      // rises from rest and falls to rest again within them.
+      const auto pieces = std::max<std::size_t>(
+          n == 2 ? 2 : 1, static_cast<std::size_t>(std::ceil(move / kMaxJointStepRad)));
       for (std::size_t q = 1; q < pieces; ++q) {
         const double fr = static_cast<double>(q) / static_cast<double>(pieces);
         JointAngles a{};
