@@ -125,6 +125,7 @@ CLI::App* add_mirror_command(CLI::App& app, MirrorCmdOptions& o) {
                   "lag; 0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
+  add_mqtt_options(sub, o.mqtt, MqttRole::publish_or_read);
   sub->footer(
       "--hardware takes both the sensor and the servos from the rig file's [devices]; --port, "
       "--hid or --bridge choose the student's sensor, --servo-port the model's servos. Angles "
@@ -161,7 +162,7 @@ int run_mirror(const MirrorCmdOptions& options) {
     calibration = std::move(c).value();
   }
   // The student's sensor first: a sensor that fails moves nothing.
-  auto source = rig::open_source(*rig, resolved->options);
+  auto source = open_sample_source(*rig, options.source, resolved->options, options.mqtt);
   if (!source) {
     return fail(source.error().message, rig::is_usage_error(source.error()) ? 2 : 1);
   }
@@ -203,6 +204,7 @@ int run_mirror(const MirrorCmdOptions& options) {
   rig::MirrorOptions mo;
   mo.long_gap_s = options.long_gap_s;
   mo.tracking.lead_s = options.lead_ms * 1e-3;
+  adapt_mirror_to_source(src, mo);
   rig::Mirror mirror(s, mo);
   rig::RigSession::install_stop_signals();
   const bool tty = isatty(STDOUT_FILENO) == 1 && !options.json;

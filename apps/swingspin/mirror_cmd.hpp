@@ -5,11 +5,14 @@
 // student arm in process, moving through --motion); the model's servos as
 // `drive` drives them (the simulated rig in process by default,
 // --servo-port for a servo controller on a serial port, --hardware for the
-// rig file's [devices]). docs/MIRROR.md is the user's description.
+// rig file's [devices]); or with --mqtt URL --from STATION another
+// station's sensor over a broker (docs/MQTT.md). docs/MIRROR.md is the
+// user's description.
 #pragma once
 
 #include <string>
 
+#include "mqtt_options.hpp"
 #include "swingspin/rig/backend.hpp"
 #include "swingspin/rig/source_options.hpp"
 
@@ -32,6 +35,10 @@ struct MirrorCmdOptions {
   double duration_s = 0.0;  ///< rig time; 0: until Ctrl-C
   double long_gap_s = 1.0;
   double lead_ms = 0.0;
+  /// --mqtt URL --from STATION: the student's sensor on another machine
+  /// (the only way anything received over MQTT moves a model); --station:
+  /// publish this mirror's student samples and events.
+  MqttOptions mqtt;
 };
 
 CLI::App* add_mirror_command(CLI::App& app, MirrorCmdOptions& options);

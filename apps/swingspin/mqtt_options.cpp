@@ -1,5 +1,7 @@
 #include "mqtt_options.hpp"
 
+#include <algorithm>
+#include <cstdio>
 #include <utility>
 
 #include <CLI/CLI.hpp>
@@ -8,7 +10,7 @@
 
 namespace swingspin::app {
 
-void add_mqtt_options(CLI::App* sub, MqttOptions& o) {
+void add_mqtt_options(CLI::App* sub, MqttOptions& o, MqttRole role) {
   sub->add_option("--mqtt", o.url,
                   "Publish on this MQTT broker as a station: mqtt://HOST[:PORT] or "
                   "mqtts://HOST[:PORT] (docs/MQTT.md)");
@@ -20,51 +22,17 @@ void add_mqtt_options(CLI::App* sub, MqttOptions& o) {
                   "SWINGSPIN_MQTT_USERNAME and SWINGSPIN_MQTT_PASSWORD)");
   sub->add_option("--mqtt-ca", o.ca_file,
                   "mqtts: the CA certificate that signed the broker's (default: the system's)");
-  sub->add_option("--from", o.from,
-                  "Read another station's samples from the --mqtt broker instead of a local sensor "
-                  "(its published sensor orientations, with this rig file and calibration)");
+  if (role == MqttRole::publish_or_read) {
+    sub->add_option("--from", o.from,
+                    "Read another station's samples from the --mqtt broker instead of a local "
+                    "sensor (its published sensor orientations, with this rig file and "
+                    "calibration)");
+  }
   sub->add_option("--mqtt-rate", o.rate_hz, "Publish at most this many samples a second (0: all)")
       ->check(CLI::Range(0.0, 10000.0));
 }
 
-Result<std::unique_ptr<rig::SampleSource>> open_remote(const MqttOptions& o) {
-  if (o.url.empty()) {
-    return Error{ErrorCode::out_of_range, "--from needs --mqtt URL (the broker to read it from)"};
-  }
-  auto broker = mqtt::parse_broker_url(o.url);
-  if (!broker) {
-    return broker.error();
-  }
-  auto credentials = mqtt::read_credentials(o.credentials_file);
-  if (!credentials) {
-    return credentials.error();
-  }
-  mqtt::RemoteSourceOptions ro;
-  ro.broker = *broker;
-  ro.credentials = *credentials;
-  ro.ca_file = o.ca_file;
-  ro.station = o.from;
-  return mqtt::open_remote_source(ro);
-}
-
-Result<std::unique_ptr<mqtt::Station>> start_station(const MqttOptions& o, nlohmann::json info) {
-  if (o.url.empty()) {
-    if (!o.station.empty() || !o.credentials_file.empty() || !o.ca_file.empty() ||
-        o.rate_hz > 0.0 || !o.from.empty()) {
-      return Error{ErrorCode::out_of_range,
-                   "--station, --from, --mqtt-credentials, --mqtt-ca and "
-                   "--mqtt-rate need --mqtt URL"};
-    }
-    return std::unique_ptr<mqtt::Station>();
-  }
-  if (o.station.empty()) {
-    if (!o.from.empty()) {
-      return std::unique_ptr<mqtt::Station>();  // --from alone: read, publish nothing
-    }
-    return Error{ErrorCode::out_of_range,
-                 "--mqtt needs --station NAME to publish (e.g. --station bench1) or --from "
-                 "STATION to read"};
-  }
+Result<BrokerLogin> broker_login(const MqttOptions& o) {
   auto broker = mqtt::parse_broker_url(o.url);
   if (!broker) {
     return broker.error();
@@ -76,14 +44,135 @@ Result<std::unique_ptr<mqtt::Station>> start_station(const MqttOptions& o, nlohm
   if (!credentials) {
     return credentials.error();
   }
+  return BrokerLogin{*broker, *credentials, o.ca_file};
+}
+
+Result<std::unique_ptr<rig::SampleSource>> open_remote(const MqttOptions& o) {
+  if (o.url.empty()) {
+    return Error{ErrorCode::out_of_range, "--from needs --mqtt URL (the broker to read it from)"};
+  }
+  auto login = broker_login(o);
+  if (!login) {
+    return login.error();
+  }
+  mqtt::RemoteSourceOptions ro;
+  ro.broker = login->broker;
+  ro.credentials = login->credentials;
+  ro.ca_file = login->ca_file;
+  ro.station = o.from;
+  return mqtt::open_remote_source(ro);
+}
+
+Result<std::unique_ptr<rig::SampleSource>> open_sample_source(const RigDescription& rig,
+                                                              const rig::SourceOptions& given,
+                                                              const rig::SourceOptions& resolved,
+                                                              const MqttOptions& mqtt) {
+  if (mqtt.from.empty()) {
+    return rig::open_source(rig, resolved);
+  }
+  if (given.sim_options_given) {
+    return Error{ErrorCode::out_of_range,
+                 "--from reads another station's sensor: no simulated rig's options"};
+  }
+  if (!resolved.port.empty() || resolved.hid || !resolved.bridge_port.empty()) {
+    return Error{ErrorCode::out_of_range,
+                 "--from reads another station's sensor: give it or a local sensor (--port, "
+                 "--hid, --bridge, the rig file's [devices.sensor] with --hardware), not both"};
+  }
+  return open_remote(mqtt);
+}
+
+void adapt_mirror_to_source(const rig::SampleSource& source, rig::MirrorOptions& options) {
+  if (source.kind() != rig::SourceKind::remote) {
+    return;
+  }
+  const double rate_hz = source.nominal_rate_hz();
+  const double periods_s = rate_hz > 0.0 ? 3.0 / rate_hz : 0.0;
+  options.stale_after_s = std::max(options.stale_after_s, periods_s) + kRemoteLatencyAllowance_s;
+}
+
+Result<std::unique_ptr<mqtt::Station>> start_station(const MqttOptions& o, nlohmann::json info) {
+  if (o.url.empty()) {
+    if (!o.station.empty() || !o.credentials_file.empty() || !o.ca_file.empty() ||
+        o.rate_hz > 0.0 || !o.from.empty()) {
+      return Error{ErrorCode::out_of_range,
+                   o.from.empty() ? "--station, --mqtt-credentials, --mqtt-ca and --mqtt-rate "
+                                    "need --mqtt URL"
+                                  : "--station, --from, --mqtt-credentials, --mqtt-ca and "
+                                    "--mqtt-rate need --mqtt URL"};
+    }
+    return std::unique_ptr<mqtt::Station>();
+  }
+  if (o.station.empty()) {
+    if (!o.from.empty()) {
+      return std::unique_ptr<mqtt::Station>();  // --from alone: read, publish nothing
+    }
+    return Error{ErrorCode::out_of_range,
+                 "--mqtt needs --station NAME to publish (e.g. --station bench1)"};
+  }
+  auto login = broker_login(o);
+  if (!login) {
+    return login.error();
+  }
   mqtt::StationOptions so;
-  so.broker = *broker;
-  so.credentials = *credentials;
-  so.ca_file = o.ca_file;
+  so.broker = login->broker;
+  so.credentials = login->credentials;
+  so.ca_file = login->ca_file;
   so.station = o.station;
   so.info = std::move(info);
   so.max_rate_hz = o.rate_hz;
   return mqtt::Station::connect(so);
+}
+
+void print_station_summary(const char* command, mqtt::Station& st, std::FILE* out) {
+  st.drain(5.0);
+  const mqtt::StationStats s = st.stats();
+  std::fprintf(out,
+               "swingspin %s: station %s: %llu samples published, %llu dropped, %llu under "
+               "the rate cap, %llu events acknowledged%s%s\n",
+               command, st.station().c_str(), static_cast<unsigned long long>(s.samples_sent),
+               static_cast<unsigned long long>(s.samples_dropped),
+               static_cast<unsigned long long>(s.samples_skipped),
+               static_cast<unsigned long long>(s.events_sent), st.last_error().empty() ? "" : "; ",
+               st.last_error().c_str());
+}
+
+Status CommandStation::start(const MqttOptions& options, nlohmann::json info) {
+  info["command"] = command_;
+  auto station = start_station(options, std::move(info));
+  if (!station) {
+    return station.error();
+  }
+  station_ = std::move(station).value();
+  if (station_ != nullptr) {
+    if (!station_->warning().empty()) {
+      std::fprintf(stderr, "swingspin %s: warning: %s\n", command_, station_->warning().c_str());
+    }
+    std::fprintf(stderr, "swingspin %s: publishing as station %s on %s\n", command_,
+                 options.station.c_str(), options.url.c_str());
+  }
+  return {};
+}
+
+void CommandStation::sample(nlohmann::json sample, double t_s) {
+  if (station_ != nullptr) {
+    station_->publish_sample(std::move(sample), t_s);
+  }
+}
+
+void CommandStation::event(const char* name, double t_s, nlohmann::json fields) {
+  if (station_ != nullptr) {
+    fields["event"] = name;
+    fields["t_s"] = t_s;
+    station_->publish_event(std::move(fields));
+  }
+}
+
+void CommandStation::finish() {
+  if (station_ != nullptr) {
+    print_station_summary(command_, *station_, stderr);
+    station_.reset();
+  }
 }
 
 }  // namespace swingspin::app

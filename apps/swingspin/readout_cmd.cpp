@@ -23,7 +23,6 @@ namespace swingspin::app {
 
 using rig::conflicting_source_options;
 using rig::is_usage_error;
-using rig::open_source;
 using rig::readout_setup;
 using rig::ReadoutSetup;
 using rig::resolve_source_options;
@@ -55,7 +54,7 @@ CLI::App* add_readout_command(CLI::App& app, ReadoutOptions& o) {
                   "Stop after this many seconds of sensor time (0: at Ctrl-C)")
       ->check(CLI::Range(0.0, 1e7));
   add_web_options(sub, o.web);
-  add_mqtt_options(sub, o.mqtt);
+  add_mqtt_options(sub, o.mqtt, MqttRole::publish_or_read);
   sub->footer(
       "Angles in degrees, ISB (Wu et al. 2005), right arm: plane of elevation 0 = abduction, 90 = "
       "forward flexion; elevation positive raised; axial rotation positive internal. "
@@ -118,16 +117,7 @@ int run_readout(const ReadoutOptions& options) {
   if (!view) {
     return fail(kCmd, view.error().message, 1);
   }
-  if (!options.mqtt.from.empty() && options.source.sim_options_given) {
-    return fail(kCmd, "--from reads another station's sensor: no simulated rig's options", 2);
-  }
-  if (!options.mqtt.from.empty() &&
-      (!source_options.port.empty() || source_options.hid || !source_options.bridge_port.empty())) {
-    return fail(kCmd, "--from reads another station's sensor: give it or a local sensor, not both",
-                2);
-  }
-  auto source =
-      options.mqtt.from.empty() ? open_source(*rig, source_options) : open_remote(options.mqtt);
+  auto source = open_sample_source(*rig, options.source, source_options, options.mqtt);
   if (!source) {
     return fail(kCmd, source.error().message, is_usage_error(source.error()) ? 2 : 1);
   }
@@ -197,17 +187,7 @@ int run_readout(const ReadoutOptions& options) {
   auto result = run_display_loop(src, setup.pipeline, config, stdout);
   publisher.flush();
   if (*station != nullptr) {
-    mqtt::Station& st = **station;
-    st.drain(5.0);
-    const mqtt::StationStats s = st.stats();
-    std::fprintf(stderr,
-                 "swingspin %s: station %s: %llu samples published, %llu dropped, %llu under "
-                 "the rate cap, %llu events acknowledged%s%s\n",
-                 kCmd, st.station().c_str(), static_cast<unsigned long long>(s.samples_sent),
-                 static_cast<unsigned long long>(s.samples_dropped),
-                 static_cast<unsigned long long>(s.samples_skipped),
-                 static_cast<unsigned long long>(s.events_sent),
-                 st.last_error().empty() ? "" : "; ", st.last_error().c_str());
+    print_station_summary(kCmd, **station, stderr);
   }
   if (recorder) {
     if (Status st = recorder->close(); !st && result) {

@@ -22,6 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                  "q_world_thorax_imu not unit");
     }
     FUZZ_CHECK(std::isfinite(s->age_s) && s->age_s >= 0.0, "age_s");
+    FUZZ_CHECK(!s->utc_s || (std::isfinite(*s->utc_s) && *s->utc_s >= 0.0), "utc before 1970");
     FUZZ_CHECK(!s->sample.sensor_calibration || *s->sample.sensor_calibration <= 3,
                "sensor_calibration above 3");
   } else {

@@ -15,3 +15,11 @@ target_link_libraries(mqtt_broker_tests PRIVATE swingspin::mqtt)
 add_test(NAME mqtt_readout_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_readout_e2e.sh $<TARGET_FILE:swingspin>)
 set_tests_properties(mqtt_readout_e2e PROPERTIES TIMEOUT 300)
+
+# `mirror --from`: a student's arm published by `readout --mqtt` in one
+# process drives the simulated model in another, within 1.5x of the
+# in-process mirror's rms error; a lost stream holds the model.
+add_test(NAME mqtt_mirror_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_mirror_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(mqtt_mirror_e2e PROPERTIES TIMEOUT 300)

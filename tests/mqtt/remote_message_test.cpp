@@ -74,5 +74,28 @@ TEST(RemoteStatus, OnlineOfflineTheVerticalAndTheRate) {
   }
 }
 
+TEST(RemoteSample, TheStationsUtcTimeIsReadForTheTransit) {
+  // Seconds since 1970 worked out by hand: 2000-01-01 is 10957 days after
+  // 1970-01-01 (30 years, 7 of them leap), 946684800 s; 1 March 2000 is 60
+  // days later (2000 is a leap year): 951868800 s.
+  EXPECT_EQ(parse_utc("1970-01-01T00:00:00Z"), 0.0);
+  EXPECT_EQ(parse_utc("2000-01-01T00:00:00.000Z"), 946684800.0);
+  ASSERT_TRUE(parse_utc("2000-03-01T00:00:01.250Z"));
+  EXPECT_DOUBLE_EQ(*parse_utc("2000-03-01T00:00:01.250Z"), 951868801.25);
+  // Malformed or impossible dates are no time at all.
+  for (const char* bad : {"", "2000-03-01 00:00:01Z", "2000-03-01T00:00:01", "2000-02-30T00:00:00Z",
+                          "2000-13-01T00:00:00Z", "2000-03-01T24:00:00Z", "2000-03-01T00:00:0xZ",
+                          "2000-03-01T00:00:01.25Z", "1969-12-31T23:59:59Z"}) {
+    EXPECT_FALSE(parse_utc(bad)) << bad;
+  }
+  auto r =
+      parse_remote_sample(R"({"t_s":1,"q_world_imu":[1,0,0,0],"utc":"2000-01-01T00:00:00.500Z"})");
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->utc_s, 946684800.5);
+  auto bad = parse_remote_sample(R"({"t_s":1,"q_world_imu":[1,0,0,0],"utc":12})");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("utc"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace swingspin::mqtt

@@ -425,6 +425,35 @@ TEST(Mirror, AShortGapInTheSamplesHoldsAndThenFollowsWithoutAKey) {
   limits.expect_within();
 }
 
+// A remote station's sample arrives already old (its latency): the age,
+// the staleness and the lag count from when it was measured. The rule:
+// stale after stale_after_s (50 ms) of age, so a sample 40 ms old on
+// arrival is stale 30 ms later, where a fresh one is still followed.
+TEST(Mirror, ASampleThatArrivesOldIsStaleSooner) {
+  const RigDescription rig = hobby_gimbal();
+  for (const double age_s : {0.0, 0.04}) {
+    SCOPED_TRACE(age_s);
+    auto session = simulated_session(rig, 100.0);
+    ASSERT_NE(session, nullptr);
+    Mirror mirror(*session, MirrorOptions{});
+    const Rotation target = isb_deg(90.0, 30.0, 0.0);
+    mirror.on_sample(target, 0.0, false, age_s);
+    ASSERT_TRUE(mirror.status().age_s);
+    EXPECT_NEAR(*mirror.status().age_s, age_s, 1e-12);
+    mirror.tick();  // 0 ms after the arrival: fresh either way
+    EXPECT_EQ(mirror.state(), MirrorState::following);
+    for (int i = 0; i < 3; ++i) {  // 30 ms later
+      mirror.tick();
+    }
+    if (age_s == 0.0) {
+      EXPECT_EQ(mirror.state(), MirrorState::following);
+    } else {
+      EXPECT_EQ(mirror.state(), MirrorState::holding);
+      EXPECT_EQ(mirror.status().hold_reason, HoldReason::no_samples);
+    }
+  }
+}
+
 TEST(Mirror, TheEStopFreezesTheModelWithinATickAndRecoverFollowsAgain) {
   const RigDescription rig = hobby_gimbal();
   auto session = simulated_session(rig, 100.0);

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <ctime>
 #include <deque>
 #include <mutex>
 #include <utility>
@@ -69,7 +70,50 @@ Result<Rotation> quaternion(const json& j, const char* key) {
   return *r;
 }
 
+bool digits(std::string_view t, std::size_t from, std::size_t n, int& out) {
+  out = 0;
+  for (std::size_t i = from; i < from + n; ++i) {
+    if (t[i] < '0' || t[i] > '9') {
+      return false;
+    }
+    out = out * 10 + (t[i] - '0');
+  }
+  return true;
+}
+
 }  // namespace
+
+std::optional<double> parse_utc(std::string_view t) {
+  // YYYY-MM-DDTHH:MM:SS[.mmm]Z
+  if ((t.size() != 20 && t.size() != 24) || t[4] != '-' || t[7] != '-' || t[10] != 'T' ||
+      t[13] != ':' || t[16] != ':' || t.back() != 'Z') {
+    return std::nullopt;
+  }
+  int year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0, ms = 0;
+  if (!digits(t, 0, 4, year) || !digits(t, 5, 2, month) || !digits(t, 8, 2, day) ||
+      !digits(t, 11, 2, hour) || !digits(t, 14, 2, minute) || !digits(t, 17, 2, second)) {
+    return std::nullopt;
+  }
+  if (t.size() == 24 && (t[19] != '.' || !digits(t, 20, 3, ms))) {
+    return std::nullopt;
+  }
+  if (year < 1970 || month < 1 || month > 12 || day < 1 || day > 31 || hour > 23 || minute > 59 ||
+      second > 60) {
+    return std::nullopt;
+  }
+  std::tm tm{};
+  tm.tm_year = year - 1900;
+  tm.tm_mon = month - 1;
+  tm.tm_mday = day;
+  tm.tm_hour = hour;
+  tm.tm_min = minute;
+  tm.tm_sec = second;
+  const std::time_t secs = timegm(&tm);
+  if (secs == static_cast<std::time_t>(-1) || tm.tm_mday != day) {
+    return std::nullopt;  // e.g. 31 February
+  }
+  return static_cast<double>(secs) + ms * 1e-3;
+}
 
 Result<RemoteSample> parse_remote_sample(std::string_view payload) {
   auto j = parse_object(payload, "sample");
@@ -106,6 +150,16 @@ Result<RemoteSample> parse_remote_sample(std::string_view payload) {
       return a.error();
     }
     out.age_s = std::max(0.0, *a);
+  }
+  if (const auto it = j->find("utc"); it != j->end()) {
+    std::optional<double> utc;
+    if (it->is_string()) {
+      utc = parse_utc(it->get_ref<const std::string&>());
+    }
+    if (!utc) {
+      return bad("utc: a UTC time \"YYYY-MM-DDTHH:MM:SS.mmmZ\" is needed");
+    }
+    out.utc_s = utc;
   }
   if (const auto it = j->find("sensor_calibration"); it != j->end() && !it->is_null()) {
     if (!it->is_number_integer() || it->get<std::int64_t>() < 0 || it->get<std::int64_t>() > 3) {
@@ -169,6 +223,22 @@ double wall_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+/// Seconds since 1970, this machine's clock (to compare with a station's "utc").
+double utc_s_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+/// The transit from the station to here, when the clocks agree well enough
+/// to tell (0..2 s; a little below 0 is the milliseconds' rounding or a
+/// small skew: none); else 0, unknown.
+double transit_s(const std::optional<double>& sent_utc_s, double now_utc_s) {
+  if (!sent_utc_s) {
+    return 0.0;
+  }
+  const double d = now_utc_s - *sent_utc_s;
+  return d > 0.0 && d <= 2.0 ? d : 0.0;
+}
+
 class RemoteSource final : public rig::SampleSource {
  public:
   static Result<std::unique_ptr<rig::SampleSource>> open(const RemoteSourceOptions& o);
@@ -191,7 +261,7 @@ class RemoteSource final : public rig::SampleSource {
       }
       last_t_s_ = a.sample.sample.t_s;
       last_arrival_wall_s_ = a.wall_s;
-      last_age_s_ = a.sample.age_s;
+      last_age_s_ = a.sample.sample.age_s;
       last_stale_ = a.sample.stale;
       out.push_back(a.sample.sample);
     }
@@ -285,6 +355,9 @@ class RemoteSource final : public rig::SampleSource {
     }
     auto s = parse_remote_sample(payload);
     const double arrived = wall_s();
+    if (s) {
+      s->sample.age_s = s->age_s + transit_s(s->utc_s, utc_s_now());
+    }
     const std::lock_guard lock(self->mu_);
     if (!s) {
       ++self->rejected_;

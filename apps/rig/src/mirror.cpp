@@ -59,8 +59,10 @@ Mirror::Mirror(RigSession& session, const MirrorOptions& options)
   tracker_.reset(session_.controller().command_rad());
 }
 
-void Mirror::on_sample(const Rotation& q_thorax_humerus, double source_t_s, bool stale) noexcept {
-  const double now = session_.time_s();
+void Mirror::on_sample(const Rotation& q_thorax_humerus, double source_t_s, bool stale,
+                       double age_s) noexcept {
+  // Taken when it was measured (as far as the source knows), on the rig's clock.
+  const double now = session_.time_s() - (age_s > 0.0 ? age_s : 0.0);
   if (have_sample_) {
     previous_arrival_s_ = newest_arrival_s_;
     previous_source_t_s_ = newest_source_t_s_;

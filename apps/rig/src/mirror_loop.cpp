@@ -53,7 +53,7 @@ Result<MirrorSummary> run_mirror_loop(RigSession& session, Mirror& mirror, Sampl
     }
     for (const SourceSample& s : batch) {
       const AnatomicalReadout a = pipeline.update({s.t_s, s.q_world_imu, s.q_world_thorax_imu});
-      mirror.on_sample(a.q_thorax_humerus, s.t_s, s.stale);
+      mirror.on_sample(a.q_thorax_humerus, s.t_s, s.stale, s.age_s);
       newest = s;
       newest_readout = a;
       if (config.on_sample) {

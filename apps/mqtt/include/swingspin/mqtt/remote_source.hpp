@@ -10,7 +10,11 @@
 // station's periods, or the station offline (its last will) or the broker
 // lost; those last two are a lost link (DeviceFault::link_lost), which the
 // client retries by itself. Time: t_s is the station's; now_s() is the last
-// sample's t_s plus the local time since it arrived.
+// sample's t_s plus the local time since it arrived. Latency: each sample's
+// age_s as delivered (SourceSample::age_s) is the station's age when it
+// sent it plus the transit, measured from its "utc" against this machine's
+// clock when the two agree (a transit from 0 to 2 s; on one machine or
+// with NTP); else the transit is unknown and not counted.
 //
 // Payloads are parsed strictly (parse_remote_sample, fuzzed): a message
 // that is not a sample is counted and skipped, never used.
@@ -47,11 +51,17 @@ struct RemoteSample {
   rig::SourceSample sample;
   bool stale = false;  ///< the station said its sensor was stale
   double age_s = 0.0;  ///< the station's age of the sample when sent
+  /// When the station sent it ("utc", seconds since 1970 UTC), if it said.
+  std::optional<double> utc_s;
 };
+
+/// Parses "2026-12-23T21:08:21.123Z" (what utc_now() writes: UTC, the
+/// milliseconds optional) into seconds since 1970; none when malformed.
+std::optional<double> parse_utc(std::string_view text);
 
 /// Parses a swingspin/<station>/sample payload: an object with a finite
 /// t_s, a unit q_world_imu [w, x, y, z] and optionally q_world_thorax_imu,
-/// stale, age_s, sensor_calibration. Errors (parse) name the field.
+/// stale, age_s, utc, sensor_calibration. Errors (parse) name the field.
 Result<RemoteSample> parse_remote_sample(std::string_view payload);
 
 /// What a station's retained status says about its sensor.

@@ -97,8 +97,11 @@ class Mirror {
   Mirror(RigSession& session, const MirrorOptions& options);
 
   /// A student's sample (its time on the source's clock, for the speed
-  /// estimate; its arrival is taken on the rig's clock). Real-time safe.
-  void on_sample(const Rotation& q_thorax_humerus, double source_t_s, bool stale) noexcept;
+  /// estimate; its arrival is taken on the rig's clock, less `age_s`, how
+  /// old it already was when it arrived: a remote station's latency, so
+  /// that the staleness, the age and the lag count it). Real-time safe.
+  void on_sample(const Rotation& q_thorax_humerus, double source_t_s, bool stale,
+                 double age_s = 0.0) noexcept;
   /// The source's link is lost (true) or back (false). Real-time safe.
   void set_link_lost(bool lost) noexcept { link_lost_ = lost; }
   /// One control tick. Real-time safe.

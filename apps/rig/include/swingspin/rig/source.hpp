@@ -70,6 +70,10 @@ struct SourceSample {
   std::optional<std::uint8_t> sensor_calibration;
   /// The driver called its output stale when this sample was taken.
   bool stale = false;
+  /// How old the sample already was when the source delivered it, in
+  /// seconds: a remote station's age when it sent it plus the transit over
+  /// the network (swingspin::mqtt); 0 for a local device.
+  double age_s = 0.0;
   /// Simulated rig only: the model's true q_thorax_humerus when the sample
   /// was measured (ground truth, for tests and the display).
   std::optional<Rotation> truth_q_thorax_humerus;

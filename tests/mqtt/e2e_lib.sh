@@ -1,0 +1,118 @@
+# shellcheck shell=bash
+# What the MQTT end-to-end scripts share (sourced): the checks, waits on a
+# state (never a fixed sleep: the bound only catches a hang), and a real
+# mosquitto on a free loopback port with passwords and an ACL.
+#
+#   source e2e_lib.sh; e2e_start NAME; start_broker; ...; e2e_end
+#
+# After start_broker: $port, $url, $tmp/NAME.cred for each user made by
+# add_user NAME PASSWORD ACL-LINES (before start_broker).
+
+e2e_start() {
+  prog=$1
+  for tool in mosquitto mosquitto_sub mosquitto_passwd jq python3; do
+    command -v "$tool" > /dev/null || {
+      printf '%s: %s is needed (tools/setup installs mosquitto, mosquitto-clients, jq)\n' \
+        "$prog" "$tool" >&2
+      exit 1
+    }
+  done
+  tmp=$(mktemp -d)
+  # Started as root, mosquitto drops to its own user, which must read its files.
+  chmod 755 "$tmp"
+  pids=()
+  passed=0
+  failed=0
+  : > "$tmp/acl"
+  trap e2e_cleanup EXIT
+  trap 'exit 1' TERM INT
+}
+
+e2e_cleanup() {
+  for p in "${pids[@]}"; do
+    kill -KILL "$p" 2> /dev/null
+    wait "$p" 2> /dev/null
+  done
+  [[ -n ${E2E_KEEP:-} ]] || rm -rf "$tmp"
+}
+
+check() {
+  local name=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+    printf 'ok   %s\n' "$name"
+  else
+    failed=$((failed + 1))
+    printf 'FAIL %s\n' "$name"
+  fi
+}
+
+# until CMD holds, at most 60 s.
+until_true() {
+  local i
+  for ((i = 0; i < 12000; ++i)); do
+    "$@" && return 0
+    sleep 0.005
+  done
+  return 1
+}
+
+# add_user NAME PASSWORD 'topic readwrite swingspin/NAME/#'...
+add_user() {
+  local name=$1 password=$2
+  shift 2
+  if [[ -f $tmp/passwords ]]; then
+    mosquitto_passwd -b "$tmp/passwords" "$name" "$password"
+  else
+    mosquitto_passwd -b -c "$tmp/passwords" "$name" "$password"
+  fi
+  printf 'user %s\n' "$name" >> "$tmp/acl"
+  local line
+  for line in "$@"; do printf '%s\n' "$line" >> "$tmp/acl"; done
+  printf '%s\n%s\n' "$name" "$password" > "$tmp/$name.cred"
+}
+
+free_port() {
+  python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
+}
+
+# start_broker [PORT]: a new mosquitto on PORT (default: a free one); its
+# pid in $broker_pid; returns once it accepts connections.
+start_broker() {
+  port=${1:-$(free_port)}
+  cat > "$tmp/mosquitto.conf" << CONF
+listener $port 127.0.0.1
+allow_anonymous false
+password_file $tmp/passwords
+acl_file $tmp/acl
+persistence false
+CONF
+  mosquitto -c "$tmp/mosquitto.conf" >> "$tmp/broker.log" 2>&1 &
+  broker_pid=$!
+  pids+=("$broker_pid")
+  until_true broker_accepts || {
+    printf '%s: the broker did not start:\n' "$prog" >&2
+    cat "$tmp/broker.log" >&2
+    exit 1
+  }
+  url=mqtt://127.0.0.1:$port
+}
+broker_accepts() { (exec 3<> "/dev/tcp/127.0.0.1/$port") 2> /dev/null; }
+
+# subscribe NAME USER TOPIC: mosquitto_sub in the background, -v lines in
+# $tmp/NAME.out; returns once the broker acknowledged the subscription.
+subscribe() {
+  local user=$2
+  stdbuf -oL mosquitto_sub -h 127.0.0.1 -p "$port" -u "$user" -P "$(sed -n 2p "$tmp/$user.cred")" \
+    -V 5 -q 1 -t "$3" -v -d > "$tmp/$1.out" 2>&1 &
+  pids+=($!)
+  until_true grep -q 'received SUBACK' "$tmp/$1.out" 2> /dev/null
+}
+# Lines of messages (not the -d debug lines) on TOPIC in NAME.out.
+messages() { grep "^$2 " "$tmp/$1.out" | cut -d' ' -f2-; }
+
+e2e_end() {
+  printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
+  ((failed == 0))
+}
