@@ -239,6 +239,15 @@ int run_drive(const DriveOptions& options) {
   RigSession& s = **session;
   RigSession::install_stop_signals();
   const Rotation start = s.measured_orientation();
+  CommandStation station("drive");
+  if (Status st = station.start(
+          options.mqtt,
+          {{"rig", rig_path}, {"backend", s.backend_description()}, {"rate_hz", options.rate_hz}});
+      !st) {
+    return fail(options, rig::is_usage_error(st.error()) ? 2 : 1, st.error().message,
+                st.error().code);
+  }
+  station.watch(s);
 
   // The whole lesson: every move, and the wait before it.
   std::vector<rig::LessonMove> lesson;
@@ -327,8 +336,16 @@ int run_drive(const DriveOptions& options) {
         std::fflush(stdout);
       }
     }
-    auto m = s.run_plan(pm.plan, tty ? std::function<void(const MoveProgress&)>(progress_line)
-                                     : std::function<void(const MoveProgress&)>());
+    station.event("move", s.time_s(), {{"label", t.label}});
+    auto m = s.run_plan(pm.plan,
+                        tty || station.active()
+                            ? std::function<void(const MoveProgress&)>([&](const MoveProgress& p) {
+                                if (tty) {
+                                  progress_line(p);
+                                }
+                                station.model_sample(s.time_s(), p.q_thorax_humerus);
+                              })
+                            : std::function<void(const MoveProgress&)>());
     if (tty) {
       std::printf("\n");
     }
@@ -340,6 +357,10 @@ int run_drive(const DriveOptions& options) {
       peak_commanded[i] = std::max(peak_commanded[i], m->commanded_peak_speed_rad_s[i]);
     }
     worst_error = std::max(worst_error, m->error_rad);
+    station.event("reached", s.time_s(),
+                  {{"label", t.label},
+                   {"error_deg", rad_to_deg(m->error_rad)},
+                   {"q_thorax_humerus", json::rotation_json(m->reached)}});
     const SwingSpin rel = relative_to_start(start, m->reached);
     if (options.json) {
       json::MoveReport report;

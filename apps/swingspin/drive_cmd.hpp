@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "mqtt_options.hpp"
 #include "swingspin/rig/backend.hpp"
 
 namespace swingspin::app {
@@ -22,6 +23,9 @@ struct DriveOptions {
   bool realtime = false;
   double rate_hz = 100.0;
   rig::BackendOptions backend;  ///< the simulated rig unless hardware is asked for
+  /// --mqtt URL --station NAME: publish the model's pose and the moves,
+  /// stops and faults as a station (docs/MQTT.md).
+  MqttOptions mqtt;
 };
 
 /// Moves the rig and prints the moves (or, with --json, one report per

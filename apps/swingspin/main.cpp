@@ -14,6 +14,7 @@
 #include "frames_cmd.hpp"
 #include "jog_cmd.hpp"
 #include "mirror_cmd.hpp"
+#include "mqtt_options.hpp"
 #include "readout_cmd.hpp"
 #include "sim_cmd.hpp"
 #include "swingspin/core/angles.hpp"
@@ -166,6 +167,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1000.0));
   add_backend_options(drive, drive_options.backend);
+  swingspin::app::add_mqtt_options(drive, drive_options.mqtt);
 
   swingspin::app::JogOptions jog_options;
   CLI::App* jog = app.add_subcommand(

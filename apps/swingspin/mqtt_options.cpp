@@ -6,6 +6,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "swingspin/core/readout.hpp"
+#include "swingspin/json/core_json.hpp"
+#include "swingspin/json/report_json.hpp"
 #include "swingspin/mqtt/remote_source.hpp"
 
 namespace swingspin::app {
@@ -168,8 +171,28 @@ void CommandStation::event(const char* name, double t_s, nlohmann::json fields) 
   }
 }
 
+void CommandStation::model_sample(double t_s, const Rotation& q_thorax_humerus) {
+  if (station_ == nullptr) {
+    return;
+  }
+  const AnatomicalReadout a = anatomical_readout(q_thorax_humerus);
+  nlohmann::json j = json::event_json("model");
+  j.update({{"t_s", json::clean(t_s)},
+            {"q_thorax_humerus", json::rotation_json(q_thorax_humerus)},
+            {"isb", json::isb_json(a.isb)},
+            {"swing_spin", json::swing_spin_json(a.swing_spin)}});
+  station_->publish_sample(std::move(j), t_s);
+}
+
 void CommandStation::finish() {
   if (station_ != nullptr) {
+    if (session_ != nullptr) {
+      const ControllerState cs = session_->controller().state();
+      if (cs == ControllerState::stopped || cs == ControllerState::fault) {
+        event(cs == ControllerState::stopped ? "stop" : "fault", session_->time_s(),
+              {{"message", session_->halt_text()}});
+      }
+    }
     print_station_summary(command_, *station_, stderr);
     station_.reset();
   }

@@ -24,6 +24,7 @@
 #include "swingspin/mqtt/broker.hpp"
 #include "swingspin/mqtt/station.hpp"
 #include "swingspin/rig/mirror.hpp"
+#include "swingspin/rig/session.hpp"
 #include "swingspin/rig/source.hpp"
 #include "swingspin/rig/source_options.hpp"
 
@@ -97,12 +98,24 @@ class CommandStation {
   [[nodiscard]] bool active() const noexcept { return station_ != nullptr; }
   [[nodiscard]] mqtt::Station* station() noexcept { return station_.get(); }
   void sample(nlohmann::json sample, double t_s);
+  /// The model's pose as a sample: {"schema", "event": "model", "t_s",
+  /// "q_thorax_humerus", "isb", "swing_spin"} (the readout's encoders).
+  void model_sample(double t_s, const Rotation& q_thorax_humerus);
+  /// At finish(), a session that ended stopped or in a fault publishes a
+  /// "stop" or "fault" event with what happened (RigSession::halt_text()).
+  void watch(rig::RigSession& session) noexcept { session_ = &session; }
   /// {"event": name, "t_s": t_s, ...fields}.
   void event(const char* name, double t_s, nlohmann::json fields = nlohmann::json::object());
   void finish();
+  ~CommandStation() { finish(); }
+  CommandStation(const CommandStation&) = delete;
+  CommandStation& operator=(const CommandStation&) = delete;
+  CommandStation(CommandStation&&) = delete;
+  CommandStation& operator=(CommandStation&&) = delete;
 
  private:
   const char* command_;
+  rig::RigSession* session_ = nullptr;
   std::unique_ptr<mqtt::Station> station_;
 };
 

@@ -23,3 +23,9 @@ add_test(NAME mqtt_mirror_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_mirror_e2e.sh $<TARGET_FILE:swingspin>
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(mqtt_mirror_e2e PROPERTIES TIMEOUT 300)
+
+# `drive --mqtt --station`: the moves, the stop on Ctrl-C and the model's
+# pose published, read by mosquitto_sub.
+add_test(NAME mqtt_station_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_station_e2e.sh $<TARGET_FILE:swingspin>)
+set_tests_properties(mqtt_station_e2e PROPERTIES TIMEOUT 300)
