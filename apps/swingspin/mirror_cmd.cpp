@@ -206,6 +206,15 @@ int run_mirror(const MirrorCmdOptions& options) {
   mo.tracking.lead_s = options.lead_ms * 1e-3;
   adapt_mirror_to_source(src, mo);
   rig::Mirror mirror(s, mo);
+  CommandStation station("mirror");
+  if (Status st = station.start(options.mqtt, {{"rig", rig_path},
+                                               {"student", src.description()},
+                                               {"model", s.backend_description()},
+                                               {"rate_hz", options.rate_hz}});
+      !st) {
+    return fail(st.error().message, rig::is_usage_error(st.error()) ? 2 : 1);
+  }
+  station.watch(s);
   rig::RigSession::install_stop_signals();
   const bool tty = isatty(STDOUT_FILENO) == 1 && !options.json;
   std::FILE* info = options.json ? stderr : stdout;
@@ -226,6 +235,7 @@ int run_mirror(const MirrorCmdOptions& options) {
   }
   Status record_status;
   auto report = [&](const MirrorReport& r) {
+    station.mirror_report(r);
     if (options.json) {
       std::printf("%s\n", rig::mirror_json(r).dump().c_str());
     } else if (tty) {

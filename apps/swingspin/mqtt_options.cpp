@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "swingspin/core/angles.hpp"
 #include "swingspin/core/readout.hpp"
 #include "swingspin/json/core_json.hpp"
 #include "swingspin/json/report_json.hpp"
@@ -184,11 +185,41 @@ void CommandStation::model_sample(double t_s, const Rotation& q_thorax_humerus) 
   station_->publish_sample(std::move(j), t_s);
 }
 
+void CommandStation::mirror_report(const rig::MirrorReport& r) {
+  if (station_ == nullptr) {
+    return;
+  }
+  const rig::MirrorStatus& st = r.status;
+  station_->publish_sample(rig::mirror_json(r), st.t_s);
+  if (st.state != mirror_state_) {
+    mirror_state_ = st.state;
+    nlohmann::json fields = nlohmann::json::object();
+    if (st.state == rig::MirrorState::holding) {
+      fields["hold_reason"] = std::string(rig::to_string(st.hold_reason));
+    }
+    if (st.state == rig::MirrorState::stopped || st.state == rig::MirrorState::fault) {
+      fields["message"] = session_ != nullptr ? session_->halt_text() : std::string();
+      halt_published_ = true;
+    }
+    const char* name = st.state == rig::MirrorState::stopped ? "stop"
+                       : st.state == rig::MirrorState::fault ? "fault"
+                                                             : nullptr;
+    const std::string state(rig::to_string(st.state));
+    event(name != nullptr ? name : state.c_str(), st.t_s, std::move(fields));
+  }
+  if (st.clamped != clamped_) {
+    clamped_ = st.clamped;
+    event(clamped_ ? "clamped" : "unclamped", st.t_s,
+          clamped_ ? nlohmann::json{{"distance_deg", rad_to_deg(st.clamp_distance_rad)}}
+                   : nlohmann::json::object());
+  }
+}
+
 void CommandStation::finish() {
   if (station_ != nullptr) {
     if (session_ != nullptr) {
       const ControllerState cs = session_->controller().state();
-      if (cs == ControllerState::stopped || cs == ControllerState::fault) {
+      if (!halt_published_ && (cs == ControllerState::stopped || cs == ControllerState::fault)) {
         event(cs == ControllerState::stopped ? "stop" : "fault", session_->time_s(),
               {{"message", session_->halt_text()}});
       }

@@ -24,6 +24,7 @@
 #include "swingspin/mqtt/broker.hpp"
 #include "swingspin/mqtt/station.hpp"
 #include "swingspin/rig/mirror.hpp"
+#include "swingspin/rig/mirror_loop.hpp"
 #include "swingspin/rig/session.hpp"
 #include "swingspin/rig/source.hpp"
 #include "swingspin/rig/source_options.hpp"
@@ -101,6 +102,11 @@ class CommandStation {
   /// The model's pose as a sample: {"schema", "event": "model", "t_s",
   /// "q_thorax_humerus", "isb", "swing_spin"} (the readout's encoders).
   void model_sample(double t_s, const Rotation& q_thorax_humerus);
+  /// A mirror's report: published as a sample (rig::mirror_json, what
+  /// `mirror --json` prints), and its changes as events: "following",
+  /// "holding" (with hold_reason), "waiting_for_key", "clamped" (with the
+  /// distance) and "unclamped", "stop", "fault".
+  void mirror_report(const rig::MirrorReport& report);
   /// At finish(), a session that ended stopped or in a fault publishes a
   /// "stop" or "fault" event with what happened (RigSession::halt_text()).
   void watch(rig::RigSession& session) noexcept { session_ = &session; }
@@ -116,6 +122,9 @@ class CommandStation {
  private:
   const char* command_;
   rig::RigSession* session_ = nullptr;
+  std::optional<rig::MirrorState> mirror_state_;
+  bool clamped_ = false;
+  bool halt_published_ = false;
   std::unique_ptr<mqtt::Station> station_;
 };
 

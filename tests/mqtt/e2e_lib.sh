@@ -48,10 +48,10 @@ check() {
   fi
 }
 
-# until CMD holds, at most 60 s.
+# until CMD holds, at most 60 s of wall time (a hang guard, not a wait).
 until_true() {
-  local i
-  for ((i = 0; i < 12000; ++i)); do
+  local start=$SECONDS
+  while ((SECONDS - start < 60)); do
     "$@" && return 0
     sleep 0.005
   done

@@ -7,12 +7,15 @@
 #    rms error, measured here on the same rig, motion and machine;
 #  - a lost stream (the station killed with SIGKILL: its last will) is a
 #    lost link: the model holds and never follows again;
+#  - that mirror publishing as a station (--station) says so in events;
 #  - nothing but --from reads a remote sensor: --from with a local sensor
 #    or a simulated rig's option is a usage error.
 #
 #   bash tests/mqtt/mqtt_mirror_e2e.sh /path/to/swingspin /path/to/repo
 #
-# Synchronised on output (a status seen, a JSON line with a state), never on
+# (jq -e with select() says true for no input at all: the waits use
+# jq -s any().) Synchronised on output (a status seen, a JSON line with a
+# state), never on
 # sleeps; every wait has a 60 s hang guard.
 set -uo pipefail
 (($# == 2)) || {
@@ -25,7 +28,7 @@ repo=$2
 source "$(dirname "$0")/e2e_lib.sh"
 e2e_start mqtt_mirror_e2e
 add_user arm1 secret1 'topic readwrite swingspin/arm1/#'
-add_user model modelpw 'topic read swingspin/#'
+add_user model modelpw 'topic read swingspin/#' 'topic readwrite swingspin/model1/#'
 add_user viewer viewpw 'topic read swingspin/#'
 start_broker
 
@@ -43,7 +46,7 @@ subscribe status viewer swingspin/arm1/status
   --mqtt-credentials "$tmp/arm1.cred" > "$tmp/arm.jsonl" 2> "$tmp/arm.err" &
 arm_pid=$!
 pids+=("$arm_pid")
-online() { messages status swingspin/arm1/status | jq -e 'select(.state == "online")' > /dev/null; }
+online() { messages status swingspin/arm1/status | jq -s -e 'any(.[]; .state == "online")' > /dev/null; }
 check "the student's station is online" until_true online
 
 "$bin" mirror --rig "$rig" --mqtt "$url" --from arm1 --mqtt-credentials "$tmp/model.cred" \
@@ -86,48 +89,46 @@ check "over the broker: tracking within 1.5x of the in-process rms error" compar
 check "the student's station is still running" kill -0 "$arm_pid"
 
 # --- a lost stream: the model holds ------------------------------------------------
-"$bin" mirror --rig "$rig" --mqtt "$url" --from arm1 --mqtt-credentials "$tmp/model.cred" \
-  --json > "$tmp/lost.jsonl" 2> "$tmp/lost.err" &
+# This one also publishes as station model1: its state changes are events.
+subscribe model1 viewer swingspin/model1/event
+"$bin" mirror --rig "$rig" --mqtt "$url" --from arm1 --station model1 \
+  --mqtt-credentials "$tmp/model.cred" --json > "$tmp/lost.jsonl" 2> "$tmp/lost.err" &
 mirror_pid=$!
 pids+=("$mirror_pid")
-following() { jq -e 'select(.event == "mirror" and .state == "following")' "$tmp/lost.jsonl" > /dev/null 2>&1; }
+following() { jq -s -e 'any(.[]; .event == "mirror" and .state == "following")' "$tmp/lost.jsonl" > /dev/null 2>&1; }
 check "the second mirror follows the remote arm" until_true following
-kill -KILL "$arm_pid"
-wait "$arm_pid" 2> /dev/null
+{
+  kill -KILL "$arm_pid"
+  wait "$arm_pid"
+} 2> /dev/null
 holding() {
-  jq -e 'select(.event == "mirror" and .state == "holding" and .hold_reason == "link_lost")' \
+  jq -s -e 'any(.[]; .event == "mirror" and .state == "holding" and .hold_reason == "link_lost")' \
     "$tmp/lost.jsonl" > /dev/null 2>&1
 }
-check "the station killed: the model holds (link lost, its last will)" until_true holding
+check "the station killed: the model holds (link lost, its last will)" until_true holding ||
+  jq -c '[.state, .hold_reason]' "$tmp/lost.jsonl" | uniq -c >&2
 # Ten more reports after the hold: still holding, the joints at rest.
+mirror_lines() { jq -s -c '[.[] | select(.event == "mirror")]' "$tmp/lost.jsonl" 2> /dev/null; }
 ten_after_hold() {
-  python3 - "$tmp/lost.jsonl" << 'PY'
-import json, sys
-lines = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-i = next(i for i, l in enumerate(lines) if l.get("state") == "holding" and l["hold_reason"] == "link_lost")
-after = lines[i:]
-sys.exit(0 if len(after) >= 12 else 1)
-PY
+  mirror_lines | jq -e '(map(.state == "holding" and .hold_reason == "link_lost") | index(true)) as $i
+    | $i != null and (length - $i) >= 12' > /dev/null 2>&1
 }
 until_true ten_after_hold
 kill -INT "$mirror_pid"
 wait "$mirror_pid"
 check "the mirror ends on Ctrl-C with exit 0" test $? -eq 0
 still_after_hold() {
-  python3 - "$tmp/lost.jsonl" << 'PY'
-import json, sys
-lines = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{") and '"mirror"' in l]
-i = next(i for i, l in enumerate(lines) if l["state"] == "holding" and l["hold_reason"] == "link_lost")
-after = lines[i:]
-if any(l["state"] == "following" for l in after):
-    sys.exit("followed again without the station")
-# Braked to rest: the last two reports command the same joints.
-a, b = after[-2]["model"]["joints_deg"], after[-1]["model"]["joints_deg"]
-if max(abs(x - y) for x, y in zip(a, b)) > 1e-9:
-    sys.exit(f"the model still moves: {a} -> {b}")
-PY
+  mirror_lines | jq -e '(map(.state == "holding" and .hold_reason == "link_lost") | index(true)) as $i
+    | $i != null and (.[$i:] | all(.state != "following"))
+    and (.[-1].model.joints_deg == .[-2].model.joints_deg)' > /dev/null
 }
 check "after the loss the model never follows and comes to rest" still_after_hold
+followed_then_held() {
+  messages model1 swingspin/model1/event | jq -r '.event + ":" + (.hold_reason // "")' |
+    tr '\n' ' ' | grep -q 'following: .*holding:link_lost'
+}
+check "the mirror's station published following, then holding (link lost)" \
+  until_true followed_then_held
 
 # --- only --from reads a remote sensor ----------------------------------------------
 "$bin" mirror --mqtt "$url" --from arm1 --motion flexion --duration 1 > /dev/null 2> "$tmp/u1.err"

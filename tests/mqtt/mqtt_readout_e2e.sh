@@ -125,7 +125,7 @@ subscribe status swingspin/lab1/status
   > "$tmp/station.json" 2> "$tmp/running.err" &
 station_pid=$!
 pids+=("$station_pid")
-online() { messages status swingspin/lab1/status | jq -e 'select(.state == "online")' > /dev/null; }
+online() { messages status swingspin/lab1/status | jq -s -e 'any(.[]; .state == "online")' > /dev/null; }
 offline() { messages status swingspin/lab1/status | tail -n 1 | jq -e '.state == "offline"' > /dev/null; }
 check "the status says online, with the source" until_true online
 check "the status names the command and the rig" \

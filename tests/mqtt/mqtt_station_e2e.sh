@@ -34,13 +34,13 @@ printf 'label raise\nswing 0 0 1 90\nwait 600\nlabel down\nhome\n' > "$tmp/long.
 drive_pid=$!
 pids+=("$drive_pid")
 events() { messages all swingspin/bench1/event; }
-reached() { events | jq -e 'select(.event == "reached" and .label == "raise")' > /dev/null 2>&1; }
+reached() { events | jq -s -e 'any(.[]; .event == "reached" and .label == "raise")' > /dev/null 2>&1; }
 check "the move and the pose it reached are events" until_true reached
 kill -INT "$drive_pid"
 wait "$drive_pid"
 status=$?
 check "Ctrl-C ends drive with exit 1" test "$status" -eq 1
-stopped() { events | jq -e 'select(.event == "stop" and (.message | test("Ctrl-C")))' > /dev/null 2>&1; }
+stopped() { events | jq -s -e 'any(.[]; .event == "stop" and (.message | test("Ctrl-C")))' > /dev/null 2>&1; }
 check "Ctrl-C is a stop event saying what happened" until_true stopped
 check "the broker acknowledged the three events (QoS 1)" \
   grep -q "station bench1: [0-9]* samples published, 0 dropped, .* 3 events acknowledged" \
