@@ -20,7 +20,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr std::size_t kMaxPayload = 64 * 1024;
+constexpr std::size_t kMaxPayload = std::size_t{64} * 1024;
 constexpr std::size_t kQueueCapacity = 1024;
 
 Error bad(const std::string& what) {
@@ -89,7 +89,13 @@ std::optional<double> parse_utc(std::string_view t) {
       t[13] != ':' || t[16] != ':' || t.back() != 'Z') {
     return std::nullopt;
   }
-  int year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0, ms = 0;
+  int year = 0;
+  int month = 0;
+  int day = 0;
+  int hour = 0;
+  int minute = 0;
+  int second = 0;
+  int ms = 0;
   if (!digits(t, 0, 4, year) || !digits(t, 5, 2, month) || !digits(t, 8, 2, day) ||
       !digits(t, 11, 2, hour) || !digits(t, 14, 2, minute) || !digits(t, 17, 2, second)) {
     return std::nullopt;
@@ -157,7 +163,7 @@ Result<RemoteSample> parse_remote_sample(std::string_view payload) {
       utc = parse_utc(it->get_ref<const std::string&>());
     }
     if (!utc) {
-      return bad("utc: a UTC time \"YYYY-MM-DDTHH:MM:SS.mmmZ\" is needed");
+      return bad(R"(utc: a UTC time "YYYY-MM-DDTHH:MM:SS.mmmZ" is needed)");
     }
     out.utc_s = utc;
   }
@@ -179,7 +185,7 @@ Result<RemoteStatus> parse_remote_status(std::string_view payload) {
   RemoteStatus s;
   const auto state = j->find("state");
   if (state == j->end() || !state->is_string() || (*state != "online" && *state != "offline")) {
-    return bad("state: \"online\" or \"offline\" is needed");
+    return bad(R"(state: "online" or "offline" is needed)");
   }
   s.online = *state == "online";
   if (const auto up = j->find("up_world"); up != j->end()) {
@@ -242,6 +248,11 @@ double transit_s(const std::optional<double>& sent_utc_s, double now_utc_s) {
 class RemoteSource final : public rig::SampleSource {
  public:
   static Result<std::unique_ptr<rig::SampleSource>> open(const RemoteSourceOptions& o);
+  RemoteSource() = default;
+  RemoteSource(const RemoteSource&) = delete;
+  RemoteSource& operator=(const RemoteSource&) = delete;
+  RemoteSource(RemoteSource&&) = delete;
+  RemoteSource& operator=(RemoteSource&&) = delete;
   ~RemoteSource() override {
     if (client_) {
       mosquitto_disconnect_v5(client_.get(), 0, nullptr);
