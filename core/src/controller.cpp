@@ -105,11 +105,12 @@ Status Controller::start(const JointAngles& measured_rad) {
   state_ = ControllerState::idle;
   fault_ = ControlFault::none;
   stop_latched_ = false;
+  unpowered_ = false;
   return {};
 }
 
 bool Controller::load_plan(const Plan* plan) noexcept {
-  if (plan == nullptr || state_ != ControllerState::idle || stop_latched_) {
+  if (plan == nullptr || state_ != ControllerState::idle || stop_latched_ || unpowered_) {
     return false;
   }
   const JointAngles& first = plan->at_tick(0).angles_rad;
@@ -126,7 +127,7 @@ bool Controller::load_plan(const Plan* plan) noexcept {
 }
 
 bool Controller::stream_command(const JointAngles& angles_rad) noexcept {
-  if (state_ != ControllerState::idle || stop_latched_ || plan_ != nullptr) {
+  if (state_ != ControllerState::idle || stop_latched_ || plan_ != nullptr || unpowered_) {
     return false;
   }
   command_ = angles_rad;
@@ -160,8 +161,10 @@ TickReport Controller::tick() noexcept {
     }
   }
   r.command_rad = command_;
-  if (state_ == ControllerState::idle || state_ == ControllerState::moving ||
-      state_ == ControllerState::stopped) {
+  r.unpowered = unpowered_;
+  // In the unpowered hold nothing reaches the bus.
+  if (!unpowered_ && (state_ == ControllerState::idle || state_ == ControllerState::moving ||
+                      state_ == ControllerState::stopped)) {
     ControlFault why = ControlFault::none;
     const auto units = to_units(command_, &why);
     if (!units) {
@@ -181,8 +184,9 @@ bool Controller::acknowledge_stop() noexcept {
   if (estop_ != nullptr && estop_->asserted()) {
     return false;
   }
-  // Seed from where the rig is, so that resuming does not jump.
-  if (auto measured = bus_.read_positions()) {
+  // Seed from where the rig is, so that resuming does not jump (not from
+  // unpowered servos: they may not answer; start() seeds it then).
+  if (auto measured = unpowered_ ? std::nullopt : bus_.read_positions()) {
     const JointAngles a = to_angles(*measured);
     ControlFault why = ControlFault::none;
     if (to_units(a, &why)) {
@@ -192,8 +196,18 @@ bool Controller::acknowledge_stop() noexcept {
   stop_latched_ = false;
   plan_ = nullptr;
   fault_ = ControlFault::none;
-  state_ = bus_.state() == DeviceState::active ? ControllerState::idle : ControllerState::inactive;
+  state_ = bus_.state() == DeviceState::active && !unpowered_ ? ControllerState::idle
+                                                              : ControllerState::inactive;
   return true;
+}
+
+void Controller::hold_unpowered() noexcept {
+  unpowered_ = true;
+  plan_ = nullptr;
+  if (state_ == ControllerState::idle || state_ == ControllerState::moving) {
+    state_ = ControllerState::stopped;
+    stop_latched_ = true;
+  }
 }
 
 }  // namespace swingspin

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -278,6 +279,67 @@ TEST(EStop, AnAssertedInputLatchesTheStopAndAcknowledgeFailsWhileItIsAsserted) {
   EXPECT_EQ(d.tick().state, ControllerState::stopped);
   EXPECT_TRUE(d.controller().acknowledge_stop());
   EXPECT_EQ(d.tick().state, ControllerState::idle);
+}
+
+// The unpowered hold: with the servo power cut, the controller writes
+// nothing (counted on the bus the controller drives), refuses plans and
+// streamed commands, acknowledges into Inactive, and after start() writes
+// again from the pose measured then, not from the command it held. The
+// control: the stopped tick before the power cut still writes.
+TEST(EStop, AnUnpoweredHoldWritesNothingUntilStartedAgainFromTheMeasuredPose) {
+  SimDriver d(load_rig(kZxyRig), kPeriod);
+  ASSERT_TRUE(d.ok());
+  const auto plan = start_long_move(d, 20);
+  ASSERT_TRUE(plan.has_value());
+  d.controller().request_stop();
+  const std::uint64_t stop_tick_before = d.recorder().attempts();
+  const TickReport stop_tick = d.tick();
+  ASSERT_EQ(stop_tick.state, ControllerState::stopped);
+  EXPECT_TRUE(stop_tick.wrote) << "a powered stop holds by writing the held command";
+  EXPECT_EQ(d.recorder().attempts(), stop_tick_before + 1U);
+  const JointAngles held = d.controller().command_rad();
+
+  // The power is cut: the servos go limp where they stand (behind the
+  // command: they were trailing it).
+  d.controller().hold_unpowered();
+  d.sim().bus().deactivate();
+  const std::uint64_t before = d.recorder().attempts();
+  for (int k = 0; k < 500; ++k) {
+    const TickReport r = d.tick();
+    EXPECT_FALSE(r.wrote);
+    EXPECT_TRUE(r.unpowered);
+    EXPECT_EQ(r.state, ControllerState::stopped);
+  }
+  EXPECT_EQ(d.recorder().attempts(), before) << "commands were written to unpowered servos";
+  const auto other =
+      make_plan(d.rig(), d.controller().command_rad(), isb_target(0, 45, 20), kPeriod);
+  ASSERT_TRUE(other.has_value());
+  EXPECT_FALSE(d.controller().load_plan(&*other));
+  EXPECT_FALSE(d.controller().stream_command(d.controller().command_rad()));
+
+  // Acknowledged while still unpowered: the latch clears, but it lands
+  // Inactive and still writes nothing.
+  ASSERT_TRUE(d.controller().acknowledge_stop());
+  EXPECT_EQ(d.controller().state(), ControllerState::inactive);
+  for (int k = 0; k < 50; ++k) {
+    EXPECT_FALSE(d.tick().wrote);
+  }
+  EXPECT_EQ(d.recorder().attempts(), before);
+
+  // Powered again: started from the measured pose, the writes resume from
+  // there (not from the held command, more than half a degree away).
+  const JointAngles measured = angles_of_units(d.rig(), *d.sim().bus().read_positions());
+  ASSERT_GT(max_abs_diff(held, measured), 0.5 * kDeg) << "the servos should trail the command";
+  ASSERT_TRUE(d.controller().start(measured));
+  EXPECT_FALSE(d.controller().unpowered());
+  const TickReport first = d.tick();
+  ASSERT_TRUE(first.wrote);
+  EXPECT_EQ(first.state, ControllerState::idle);
+  EXPECT_EQ(d.recorder().attempts(), before + 1U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(angles_of_units(d.rig(), first.command_units)[i], measured[i], 1e-9)
+        << "joint " << i + 1;
+  }
 }
 
 }  // namespace

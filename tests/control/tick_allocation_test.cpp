@@ -1,6 +1,6 @@
 // The control tick is real-time safe: thousands of Controller::tick() calls
 // (through a plan to its end, idle, an e-stop, the stop held, a refused
-// load, a bus fault, ticks while faulted), and RtLoop::run ticking the
+// load, an unpowered hold, a bus fault, ticks while faulted), and RtLoop::run ticking the
 // controller over the simulated clock, allocate nothing. Planning and setup
 // allocate, outside the measured windows.
 //
@@ -44,6 +44,7 @@ static_assert(noexcept(std::declval<Controller&>().tick()));
 static_assert(noexcept(std::declval<Controller&>().load_plan(nullptr)));
 static_assert(noexcept(std::declval<Controller&>().request_stop()));
 static_assert(noexcept(std::declval<Controller&>().acknowledge_stop()));
+static_assert(noexcept(std::declval<Controller&>().hold_unpowered()));
 static_assert(noexcept(std::declval<const Controller&>().to_units(JointAngles{}, nullptr)));
 static_assert(noexcept(std::declval<const Plan&>().at_tick(0)));
 static_assert(noexcept(std::declval<ServoBus&>().write_targets(ServoBus::Units{})));
@@ -162,14 +163,17 @@ TEST(TickAllocation, ThousandsOfTicksThroughPlansStopsAndFaultsAllocateNothing) 
     tick();
   }
   estop.pressed = false;
+  c.hold_unpowered();  // the power cut: an unpowered hold to the end
   while (ticks < 3000) {
     tick();
   }
   const std::size_t after_stop = allocation_count();
 
-  // Resume (setup-time), plan again, then a bus fault mid-move.
+  // Resume (setup-time: acknowledge, and start again as after a power
+  // cut), plan again, then a bus fault mid-move.
   estop.pressed = false;
   ASSERT_TRUE(c.acknowledge_stop());
+  ASSERT_TRUE(c.start(sim.model().joint_angles_rad()).ok());
   const auto third_plan = make_plan(rig, c.command_rad(), isb_target(45, 100, -20), kPeriod);
   ASSERT_TRUE(third_plan.has_value());
   const Plan& third = *third_plan;

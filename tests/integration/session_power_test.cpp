@@ -8,6 +8,11 @@
 // it on), and comes back on with recover() before the bus is activated
 // again, so that nothing is ever commanded to unpowered servos.
 //
+// While the power is cut the controller holds without writing (an
+// unpowered hold): not one write reaches the fake bus in a long hold, and
+// (c) a Dynamixel rig on the wire, its servos silent while unpowered, held
+// for many health-check intervals latches no fault and recovers.
+//
 // (b) Through open_session and the rig file, against a simulated servo
 // controller on a pty: a rig file that requires an e-stop the machine
 // cannot open (or names a power line it cannot open) makes opening the
@@ -27,6 +32,8 @@
 #include <thread>
 #include <vector>
 
+#include "swingspin/drivers/dynamixel.hpp"
+#include "swingspin/drivers/serial_port.hpp"
 #include "wire_rig.hpp"
 
 namespace swingspin::test {
@@ -114,6 +121,7 @@ class FakeBus final : public ServoBus {
     }
   }
   bool write_targets(const Units& units) noexcept override {
+    ++write_calls_;
     if (state_ != DeviceState::active) {
       return false;
     }
@@ -163,7 +171,16 @@ class FakeBus final : public ServoBus {
   Status clear_fault() override { return reconnect(); }
   /// The unpowered arm drops: the servos stand elsewhere than commanded.
   void sag(const Units& to) { pos_ = to; }
+  /// The device latches a fault by itself (as a driver finds on its next
+  /// transaction: a lost link, an error status).
+  void latch_fault() {
+    state_ = DeviceState::fault;
+    fault_ = DeviceFault::device_error;
+  }
   [[nodiscard]] const Units& position() const noexcept { return pos_; }
+
+  /// Every write_targets call, accepted or not.
+  [[nodiscard]] std::uint64_t write_calls() const noexcept { return write_calls_; }
 
   int fail_writes = 0;            ///< the next n writes fail
   bool fault_on_failure = false;  ///< and the bus latches a fault on them
@@ -175,6 +192,7 @@ class FakeBus final : public ServoBus {
   DeviceFault fault_ = DeviceFault::none;
   Units pos_;
   Units last_;
+  std::uint64_t write_calls_ = 0;
 };
 
 ServoBus::Units units_of(const RigDescription& rig, const JointAngles& a) {
@@ -274,6 +292,12 @@ TEST_P(SessionPower, EstopCutsThePowerAndRecoverPowersTheServosBeforeReactivatin
   s.hold(0.05);
   EXPECT_EQ(s.controller().state(), ControllerState::stopped);
   EXPECT_FALSE(f->log.power) << "the power must go off when the e-stop latches";
+
+  // Held unpowered for many ticks: nothing is written (an unpowered hold).
+  const std::uint64_t writes_before = f->bus->write_calls();
+  s.hold(2.0);
+  EXPECT_EQ(s.controller().state(), ControllerState::stopped);
+  EXPECT_EQ(f->bus->write_calls(), writes_before) << "written to the unpowered servos";
 
   // Still pressed: recover() refuses and the power stays off.
   auto refused = s.recover();
@@ -401,12 +425,11 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   auto f = open_fake_rig(feedback);
   ASSERT_NE(f, nullptr);
   swingspin::rig::RigSession& s = *f->session;
-  // Pressed, then the bus faults while the rig holds.
+  // Pressed, then the bus faults while the rig holds unpowered.
   f->estop->pressed = true;
   s.hold(0.03);
   ASSERT_FALSE(f->log.power);
-  f->bus->fail_writes = 1;
-  f->bus->fault_on_failure = true;
+  f->bus->latch_fault();
   s.hold(0.03);
   ASSERT_EQ(s.bus().state(), DeviceState::fault);
 
@@ -424,8 +447,8 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   ASSERT_TRUE(ok) << ok.error().message;
   EXPECT_TRUE(f->log.power);
   EXPECT_EQ(s.controller().state(), ControllerState::idle);
-  // The first hold ends on the tick the e-stop latched; the second, begun
-  // stopped, ends on the tick whose failed write faults the bus.
+  // The first hold ends on the tick the e-stop latched; the second writes
+  // nothing (an unpowered hold).
   EXPECT_THAT(f->log.events, ElementsAre("power on", "activate", "write", "power off",
                                          "reconnect unpowered", "power on", "activate"));
   EXPECT_THAT(f->log.power_states, ElementsAre(true, false, true));
@@ -542,6 +565,102 @@ INSTANTIATE_TEST_SUITE_P(Rigs, RequiredDevices,
                          [](const ::testing::TestParamInfo<WireCase>& p) {
                            return std::string(p.param.name);
                          });
+
+// --- (c) the unpowered hold of a Dynamixel rig on the wire ------------------
+
+/// The servo power of a simulated Dynamixel bus on the wire: off, the
+/// servos hear and answer nothing (every byte either way is lost) and go
+/// limp; on, the line is clean again.
+class WirePower final : public DigitalOutput {
+ public:
+  explicit WirePower(WireRig& w) : w_(w) {}
+  void set(bool on) noexcept override {
+    if (on == on_) {
+      return;
+    }
+    on_ = on;
+    sim::wire::LinkFaults f;
+    if (!on) {
+      f.to_device.drop_rate = 1.0;
+      f.from_device.drop_rate = 1.0;
+      w_.server->with_rig([](sim::SimRig& r) { r.bus().deactivate(); });
+    }
+    (void)w_.server->set_faults(w_.servos, f);
+  }
+
+ private:
+  WireRig& w_;
+  bool on_ = true;
+};
+
+TEST(UnpoweredHold, ADynamixelRigHeldUnpoweredForManyHealthChecksLatchesNoFault) {
+  const RigDescription rig = load_rig("rigs/gimbal_yxy_dynamixel.toml");
+  LinkDir dir;
+  WireRig w = start_wire_rig(rig, dir.file("servos"));
+  drivers::SerialOptions so;
+  so.port = w.link;
+  so.baud = 57600;
+  drivers::StreamOpener opener = [so]() -> Result<std::unique_ptr<drivers::ByteStream>> {
+    auto p = drivers::open_serial(so);
+    if (!p) {
+      return p.error();
+    }
+    return std::unique_ptr<drivers::ByteStream>(std::move(p).value());
+  };
+  drivers::DynamixelOptions dx;
+  dx.baud = so.baud;
+  auto bus = drivers::DynamixelBus::open(rig, nullptr, opener, dx);
+  ASSERT_TRUE(bus) << bus.error().message;
+  drivers::DynamixelBus* dyn = bus->get();
+  swingspin::rig::HardwareParts parts;
+  parts.bus = std::move(bus).value();
+  auto estop = std::make_unique<FakeEstop>();
+  FakeEstop* button = estop.get();
+  parts.estop = std::move(estop);
+  parts.power = std::make_unique<WirePower>(w);
+  parts.description = "simulated Dynamixel bus";
+  swingspin::rig::SessionOptions opts;
+  opts.rate_hz = 100.0;
+  opts.power_on_settle_s = 0.05;
+  auto made = swingspin::rig::RigSession::open_hardware(rig, opts, std::move(parts));
+  ASSERT_TRUE(made) << made.error().message;
+  swingspin::rig::RigSession& s = **made;
+
+  const JointAngles first = small_step(rig, s.measured_angles_rad(), 0.1);
+  auto m = s.move_joints(first);
+  ASSERT_TRUE(m) << m.error().message;
+
+  button->pressed = true;
+  s.hold(0.05);
+  ASSERT_EQ(s.controller().state(), ControllerState::stopped);
+  // 3 s at 100 Hz: 30 health-check intervals of 10 writes (the driver's
+  // default); writing, the first due check would time out against the
+  // silent servos and three in a row latch a fault.
+  const DeviceCounters before = dyn->status().counters;
+  s.hold(3.0);
+  const DeviceCounters after = dyn->status().counters;
+  EXPECT_EQ(s.bus().state(), DeviceState::active) << dyn->status().last_error;
+  EXPECT_EQ(s.controller().state(), ControllerState::stopped);
+  EXPECT_EQ(s.controller().fault(), ControlFault::none);
+  EXPECT_EQ(after.transactions, before.transactions) << "the unpowered servos were talked to";
+  EXPECT_EQ(after.timeouts, before.timeouts);
+
+  // Released and recovered: powered, re-measured, and moving again from
+  // where the limp servos stand.
+  button->pressed = false;
+  auto ok = s.recover();
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(s.controller().state(), ControllerState::idle);
+  EXPECT_EQ(s.bus().state(), DeviceState::active);
+  const JointAngles second = small_step(rig, s.measured_angles_rad(), 0.05);
+  auto again = s.move_joints(second);
+  ASSERT_TRUE(again) << again.error().message;
+  const JointAngles reached =
+      w.server->with_rig([](sim::SimRig& r) { return r.model().joint_angles_rad(); });
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(reached[i], second[i], s.deadband_rad(i) + 1e-6) << "joint " << i + 1;
+  }
+}
 
 }  // namespace
 }  // namespace swingspin::test

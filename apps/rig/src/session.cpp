@@ -257,10 +257,13 @@ void RigSession::run_ticks(std::size_t n) {
     const TickReport r = controller_->tick();
     const bool halted = r.state == ControllerState::stopped || r.state == ControllerState::fault;
     // Servo power off the moment the controller stops or faults (on again
-    // only by recover()).
+    // only by recover()), and from then on an unpowered hold: nothing is
+    // written to the servos, so no check of the bus runs against servos
+    // that cannot answer.
     if (power != nullptr && halted) {
       power->set(false);
       power_cut_ = true;
+      controller_->hold_unpowered();
     }
     // A stop request, or a stop or fault that latched during these ticks,
     // ends them after this one (a wait of an hour ends within a tick of

@@ -14,6 +14,16 @@
 // acknowledge_stop(), after which the command is seeded from where the rig
 // is (measured where the bus can tell) so nothing jumps, and the plan is
 // dropped.
+//
+// The unpowered hold: when the servo power is cut (hold_unpowered(), from
+// the session that switches the power-enable line), the tick writes
+// nothing to the bus: unpowered servos cannot follow a command, and a bus
+// that checks its link on a write (a Dynamixel's periodic health check, a
+// read that gets no answer from unpowered servos) would time out inside
+// the tick and latch a fault. Nothing is loaded or streamed meanwhile.
+// Only start() (after the power is back, the bus re-activated holding the
+// pose measured then) resumes writing; acknowledge_stop() during an
+// unpowered hold clears the latch but lands Inactive for that reason.
 #pragma once
 
 #include <array>
@@ -50,6 +60,7 @@ struct TickReport {
   PlanPhase phase = PlanPhase::hold;
   std::size_t plan_tick = 0;
   bool wrote = false;
+  bool unpowered = false;  ///< an unpowered hold: nothing was written
 };
 
 class Controller {
@@ -82,8 +93,17 @@ class Controller {
   void request_stop() noexcept { stop_latched_ = true; }
   /// Clears a latched stop (not while the e-stop input is still asserted)
   /// and a latched fault; the command is reseeded from the measured
-  /// position. False when the input is still asserted.
+  /// position. False when the input is still asserted. During an unpowered
+  /// hold it lands Inactive (start() again once the servos are powered).
   bool acknowledge_stop() noexcept;
+
+  /// The servo power was cut: from the next tick on, hold without writing
+  /// to the bus (no command, hence none of the bus's checks folded into
+  /// its writes) until start(). A running plan or streamed command stops
+  /// there (the state becomes stopped unless it is a fault or inactive).
+  /// Real-time safe.
+  void hold_unpowered() noexcept;
+  [[nodiscard]] bool unpowered() const noexcept { return unpowered_; }
 
   [[nodiscard]] ControllerState state() const noexcept { return state_; }
   [[nodiscard]] ControlFault fault() const noexcept { return fault_; }
@@ -108,6 +128,7 @@ class Controller {
   ControllerState state_ = ControllerState::inactive;
   ControlFault fault_ = ControlFault::none;
   bool stop_latched_ = false;
+  bool unpowered_ = false;
 };
 
 }  // namespace swingspin
