@@ -193,6 +193,42 @@ void print_check(const DriveOptions& o, const RigDescription& rig, const Rotatio
   }
 }
 
+/// The session, opened as --resume asks: a latched fault acknowledged.
+/// Without --resume a latched fault refuses the run, saying how to go on.
+Result<std::unique_ptr<RigSession>> open_drive_session(const DriveOptions& o,
+                                                       const RigDescription& rig,
+                                                       const std::string& rig_path,
+                                                       SessionOptions so) {
+  so.acknowledge_latched = o.resume;
+  auto session = swingspin::rig::open_session(rig, rig_path, o.backend, so);
+  if (!session && session.error().code == ErrorCode::invalid_state && !o.resume) {
+    return Error{session.error().code,
+                 session.error().message +
+                     ". To acknowledge it, run the command again with --resume: it clears the "
+                     "fault, measures where the arm stands and goes on from there"};
+  }
+  return session;
+}
+
+/// --resume: what was acknowledged, and the pose measured before planning.
+void report_resume(const DriveOptions& o, const RigSession& s, const Rotation& start) {
+  if (!o.resume) {
+    return;
+  }
+  const std::string& ack = s.acknowledged_at_open();
+  if (o.json) {
+    nlohmann::json j = json::event_json("resume");
+    j["acknowledged"] = ack.empty() ? nlohmann::json(nullptr) : nlohmann::json(ack);
+    j["start"] = json::pose_json(start);
+    std::cout << j.dump() << '\n' << std::flush;
+    return;
+  }
+  std::printf(
+      "  resume: %s; the arm stands at ISB %s (measured), every move is planned from "
+      "there\n",
+      ack.empty() ? "nothing was latched" : ack.c_str(), isb_columns(start).c_str());
+}
+
 void progress_line(const MoveProgress& p) {
   const int width = 30;
   const int filled = static_cast<int>(p.fraction * width);
@@ -232,7 +268,7 @@ int run_drive(const DriveOptions& options) {
   SessionOptions so;
   so.rate_hz = options.rate_hz;
   so.realtime = options.realtime;
-  auto session = swingspin::rig::open_session(*rig, rig_path, options.backend, so);
+  auto session = open_drive_session(options, *rig, rig_path, so);
   if (!session) {
     return fail(options, 1, session.error().message, session.error().code);
   }
@@ -292,6 +328,7 @@ int run_drive(const DriveOptions& options) {
       std::printf("  (hobby servos report no position: the poses shown are the commands)\n");
     }
   }
+  report_resume(options, s, start);
   JointAngles peak{};
   JointAngles peak_commanded{};
   double worst_error = 0.0;

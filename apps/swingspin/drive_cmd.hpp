@@ -17,6 +17,10 @@ struct DriveOptions {
   std::string sequence_path;       ///< "-": standard input
   /// Plan and check every move, print what each would do, move nothing.
   bool check = false;
+  /// A new run after a stop: a fault the servo bus latched is acknowledged
+  /// (cleared) at open, the pose is measured first and reported, and the
+  /// command is planned from there.
+  bool resume = false;
   std::string mode = "swing_then_spin";
   bool json = false;
   bool realtime = false;

@@ -158,6 +158,8 @@ int main(int argc, char** argv) {
   drive->add_flag("--check", drive_options.check,
                   "Plan and check every move (limits, speeds), print what each would do "
                   "and move nothing; exit 0 only when all of them would run");
+  drive->add_flag("--resume", drive_options.resume,
+                  "After a stop: acknowledge a fault the servos latched, measure the pose, go on");
   drive->add_option("--mode", drive_options.mode, "swing_then_spin, direct or joint")
       ->capture_default_str();
   drive->add_flag("--json", drive_options.json, "One JSON object per move and a summary");

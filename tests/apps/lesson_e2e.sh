@@ -10,7 +10,8 @@
 #    it starts;
 #  - --json errors are an object on stdout; --sequence - reads stdin;
 #  - the demo run twice in a row over a port gives the same conclusion;
-#  - a lost link is reported in plain words, with where and how to go on.
+#  - a lost link is reported in plain words, with where and how to go on;
+#  - drive --resume after Ctrl-C starts from the measured pose and goes on.
 #
 #   bash tests/apps/lesson_e2e.sh /path/to/swingspin /path/to/repo
 #
@@ -245,6 +246,45 @@ if wait_until 60 test -e "$links/dynamixel"; then
   fi
 else
   fail "swingspin sim did not make its links" "$tmp/sim_lost.out"
+fi
+
+# --- drive --resume: a new run after Ctrl-C goes on from where the arm stands -------
+status=0
+timeout 60 "$bin" drive --resume --json --isb 0 45 0 > "$tmp/out" 2> "$tmp/err" || status=$?
+if ((status == 0)) && [[ $(jq -r '.event' "$tmp/out" | head -1) == resume ]] &&
+  jq -s -e 'map(select(.event == "resume")) | length == 1 and (.[0] | .acknowledged == null)' "$tmp/out" > /dev/null &&
+  near "$(jq -r 'select(.event == "resume") | .start.isb.elevation_deg' "$tmp/out")" 0 0.5; then
+  pass "drive --resume in process: a resume event first, nothing latched, measured from hanging"
+else
+  fail "drive --resume in process (exit $status)" "$tmp/out"
+fi
+links=$tmp/sim_resume
+"$bin" sim --rig "$rig_dxl" --link-dir "$links" --duration 600 > "$tmp/sim_resume.out" 2>&1 &
+sim_pid=$!
+if wait_until 60 test -e "$links/dynamixel"; then
+  printf 'isb 0 30 0\nwait 3600\nisb 0 60 0\n' > "$tmp/resume.seq"
+  timeout 120 "$bin" drive --json --rig "$rig_dxl" --port "$links/dynamixel" --sequence "$tmp/resume.seq" \
+    > "$tmp/stop.out" 2> "$tmp/stop.err" &
+  drive_pid=$!
+  wait_until 120 grep -q '"event":"move"' "$tmp/stop.out"
+  kill -INT "$drive_pid" 2> /dev/null
+  wait "$drive_pid" && c1=0 || c1=$?
+  c2=0
+  timeout 120 "$bin" drive --resume --json --rig "$rig_dxl" --port "$links/dynamixel" --isb 0 60 0 \
+    > "$tmp/resume.out" 2> "$tmp/resume.err" || c2=$?
+  e0=$(jq -r 'select(.event == "resume") | .start.isb.elevation_deg' "$tmp/resume.out")
+  e1=$(jq -r 'select(.event == "move") | .reached.isb.elevation_deg' "$tmp/resume.out")
+  if ((c1 == 1 && c2 == 0)) && grep -q 'Ctrl-C' "$tmp/stop.err" && near "${e0:-0}" 30 1 &&
+    near "${e1:-0}" 60 1.5; then
+    pass "after Ctrl-C, drive --resume over a port starts from the measured $e0 deg and reaches $e1 deg"
+  else
+    fail "drive --resume over a port (exit $c1 $c2; start $e0, reached $e1)" "$tmp/resume.err"
+  fi
+  kill -INT "$sim_pid" 2> /dev/null
+  wait "$sim_pid" 2> /dev/null
+  sim_pid=
+else
+  fail "swingspin sim did not make its links" "$tmp/sim_resume.out"
 fi
 
 printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"

@@ -457,6 +457,61 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   EXPECT_EQ(f->log.unpowered_motion, 0);
 }
 
+// A new run after a stop (drive --resume): a bus that opens with a latched
+// fault refuses the session unless acknowledge_latched is set; with it the
+// fault is cleared through the bus's lifecycle face, the pose measured then
+// (where the servos stand, not the zero pose) is where the controller
+// starts and holds, and the next move runs from there.
+TEST_P(SessionPower,
+       ALatchedFaultAtOpenIsRefusedUnlessAcknowledgedThenItStartsFromTheMeasuredPose) {
+  const bool feedback = GetParam();
+  for (const bool acknowledge : {false, true}) {
+    SCOPED_TRACE(acknowledge ? "acknowledged" : "not acknowledged");
+    const RigDescription rig =
+        load_rig(feedback ? "rigs/gimbal_yxy_dynamixel.toml" : "rigs/gimbal_yxy_maestro.toml");
+    DeviceLog log;
+    const JointAngles stands = small_step(rig, {0.0, 0.0, 0.0}, 0.2);
+    auto bus = std::make_unique<FakeBus>(log, units_of(rig, stands), feedback);
+    FakeBus* b = bus.get();
+    b->latch_fault();
+    swingspin::rig::HardwareParts parts;
+    parts.bus = std::move(bus);
+    parts.power = std::make_unique<FakePower>(log);
+    parts.power->set(true);
+    parts.description = "fake bus";
+    swingspin::rig::SessionOptions so;
+    so.settle_timeout_s = 0.3;
+    so.acknowledge_latched = acknowledge;
+    auto s = swingspin::rig::RigSession::open_hardware(
+        rig, so, std::move(parts), feedback ? std::nullopt : std::optional<JointAngles>(stands));
+    if (!acknowledge) {
+      ASSERT_FALSE(s);
+      EXPECT_EQ(s.error().code, ErrorCode::invalid_state);
+      EXPECT_THAT(s.error().message,
+                  AllOf(HasSubstr("latched a fault (device_error)"), HasSubstr("nothing moved")));
+      EXPECT_THAT(log.events, ElementsAre("power on")) << "nothing activated, nothing written";
+      continue;
+    }
+    ASSERT_TRUE(s) << s.error().message;
+    swingspin::rig::RigSession& session = **s;
+    EXPECT_THAT(session.acknowledged_at_open(),
+                AllOf(HasSubstr("fake bus"), HasSubstr("device_error"), HasSubstr("acknowledged")));
+    EXPECT_THAT(log.events, ElementsAre("power on", "reconnect", "activate"));
+    ASSERT_TRUE(log.last_activation_hold);
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_NEAR((*log.last_activation_hold)[i], units_of(rig, stands)[i], 1e-6)
+          << "activated holding where the servos stand (joint " << i << ")";
+      EXPECT_NEAR(session.controller().command_rad()[i], stands[i], 1e-9);
+    }
+    const JointAngles next = small_step(rig, stands, 0.05);
+    auto m = session.move_joints(next);
+    ASSERT_TRUE(m) << m.error().message;
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_NEAR(b->position()[i], units_of(rig, next)[i], 1e-6) << "joint " << i;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Buses, SessionPower, ::testing::Values(true, false),
                          [](const ::testing::TestParamInfo<bool>& p) {
                            return p.param ? std::string("WithFeedback")

@@ -109,6 +109,9 @@ Result<std::unique_ptr<RigSession>> RigSession::open_hardware(
   s->realtime_ = drivers::try_realtime(50);
   s->controller_ = std::make_unique<Controller>(s->rig_, *s->hw_.bus, s->hw_.estop.get());
   s->loop_ = std::make_unique<drivers::RtLoop>(*s->pacing_, 1.0 / options.rate_hz);
+  if (auto st = s->acknowledge_latched_at_open(); !st) {
+    return st.error();
+  }
   JointAngles start{};
   if (assumed_start_rad) {
     start = *assumed_start_rad;
@@ -123,6 +126,31 @@ Result<std::unique_ptr<RigSession>> RigSession::open_hardware(
     return st.error();
   }
   return s;
+}
+
+Status RigSession::acknowledge_latched_at_open() {
+  const DeviceState state = hw_.bus->state();
+  if (state != DeviceState::fault && state != DeviceState::reconnecting) {
+    return {};
+  }
+  const DeviceStatus st = hw_.bus->status();
+  std::string what = state == DeviceState::reconnecting
+                         ? "had lost its link"
+                         : "had latched a fault (" + std::string(to_string(st.fault)) + ")";
+  if (!st.last_error.empty()) {
+    what += ": " + st.last_error;
+  }
+  if (!options_.acknowledge_latched) {
+    return Error{ErrorCode::invalid_state, description_ + " " + what +
+                                               "; it must be acknowledged before anything moves " +
+                                               "(nothing moved)"};
+  }
+  if (auto r = hw_.bus->recover(); !r) {
+    return Error{r.error().code, description_ + " " + what + "; acknowledging it failed: " +
+                                     r.error().message + " (nothing moved)"};
+  }
+  acknowledged_at_open_ = description_ + " " + what + "; acknowledged (cleared)";
+  return {};
 }
 
 void RigSession::set_power(bool on) noexcept {

@@ -54,6 +54,13 @@ struct SessionOptions {
   /// a Dynamixel answers nothing meanwhile). An assumed figure, not a
   /// datasheet value: set it to the servos' own boot time.
   double power_on_settle_s = 0.5;
+  /// Hardware (`drive --resume`): a servo bus that opens with a latched
+  /// fault or a lost link (the stop of an earlier run, or of the device
+  /// itself) is acknowledged at open: recovered through its lifecycle face
+  /// (ServoBus::recover: clear_fault, or reconnect), then read, and the
+  /// controller starts from the pose measured then. Without it such a bus
+  /// refuses the session (invalid_state, naming the fault), nothing moved.
+  bool acknowledge_latched = false;
   sim::SimConfig sim;
 };
 
@@ -195,6 +202,12 @@ class RigSession {
   /// controller restarts from the position measured with the power on
   /// (the bus re-activated holding it). Setup-time (between moves).
   Status recover();
+  /// What opening acknowledged (SessionOptions::acknowledge_latched), in
+  /// plain words ("the Dynamixel bus on PORT had latched a fault
+  /// (device_error): ..."); empty when nothing was latched.
+  [[nodiscard]] const std::string& acknowledged_at_open() const noexcept {
+    return acknowledged_at_open_;
+  }
   /// What the real-time set-up did (only tried when pacing to the wall
   /// clock; a simulated clock needs no priority).
   [[nodiscard]] const std::string& realtime_report() const noexcept { return realtime_.report; }
@@ -214,6 +227,9 @@ class RigSession {
   bool may_power() noexcept;
   void set_power(bool on) noexcept;
   Status start_controller(const JointAngles& start_rad);
+  /// At open: a bus in Fault or Reconnecting refuses the session, or is
+  /// recovered with SessionOptions::acknowledge_latched.
+  Status acknowledge_latched_at_open();
   /// Loads `plan` (kept in plan_: the controller holds a pointer to it).
   Status load(Plan plan);
   Result<MoveResult> execute(const Rotation& target,
@@ -239,6 +255,7 @@ class RigSession {
   /// The tick (or a failed start) switched the servo power off and it has
   /// not been switched on since: the bus must be re-activated after power.
   bool power_cut_ = false;
+  std::string acknowledged_at_open_;
   drivers::RealtimeSetup realtime_;
 };
 
