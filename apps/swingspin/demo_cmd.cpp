@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <functional>
 #include <iostream>
+#include <optional>
+#include <string>
 
 #include "report.hpp"
 #include "swingspin/core/angles.hpp"
@@ -46,6 +48,13 @@ json move_json(const char* event, const std::string& label, const MoveResult& m,
   report.time_s = m.time_taken_s;
   report.peak_speed_rad_s = m.peak_speed_rad_s;
   return swingspin::json::move_report_json(event, report);
+}
+
+/// Reports an error: text on stderr and, with --json, an `error` event on
+/// stdout (report_error, as drive does); returns the exit status.
+int fail(const DemoOptions& o, int status, const std::string& message,
+         std::optional<ErrorCode> code = std::nullopt) {
+  return report_error("demo", o.json, status, message, code);
 }
 
 /// A report line: {"schema", "event", ...the fields}.
@@ -121,15 +130,13 @@ int run_demo(const DemoOptions& options) {
       options.rig_path.empty() ? rigfile::default_rig_path() : options.rig_path;
   auto rig = rigfile::load_rig_file(rig_path);
   if (!rig) {
-    std::cerr << "swingspin demo: " << rig.error().message << "\n";
-    return 1;
+    return fail(options, 1, rig.error().message, rig.error().code);
   }
   const std::string seq_path = swingspin::rig::data_path("sequences") + "/codman.seq";
   // The browser view first: a port in use fails before anything moves.
   auto view = start_web_view(options.web);
   if (!view) {
-    std::cerr << "swingspin demo: " << view.error().message << "\n";
-    return 1;
+    return fail(options, 1, view.error().message, view.error().code);
   }
   SessionOptions so;
   so.rate_hz = options.rate_hz;
@@ -140,8 +147,7 @@ int run_demo(const DemoOptions& options) {
   }
   auto session = swingspin::rig::open_session(*rig, rig_path, options.backend, so);
   if (!session) {
-    std::cerr << "swingspin demo: " << session.error().message << "\n";
-    return 1;
+    return fail(options, 1, session.error().message, session.error().code);
   }
   RigSession& s = **session;
   RigSession::install_stop_signals();
@@ -192,8 +198,7 @@ int run_demo(const DemoOptions& options) {
   publisher.flush();
   auto seq = sequence::load_sequence_file(seq_path, start);
   if (!seq) {
-    std::cerr << "swingspin demo: " << seq.error().message << "\n";
-    return 1;
+    return fail(options, 1, seq.error().message, seq.error().code);
   }
   // The whole demo, planned and checked before anything moves: to the
   // hanging pose first when the arm is elsewhere, the sequence, back to
@@ -226,8 +231,7 @@ int run_demo(const DemoOptions& options) {
   const double plan_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - plan_w0).count();
   if (!planned) {
-    std::cerr << "swingspin demo: " << planned.error().message << "\n";
-    return 1;
+    return fail(options, 1, planned.error().message, planned.error().code);
   }
   if (options.check) {
     for (std::size_t k = 0; k < planned->size(); ++k) {
@@ -314,8 +318,7 @@ int run_demo(const DemoOptions& options) {
     }
     auto m = run((*planned)[0]);
     if (!m) {
-      std::cerr << "swingspin demo: moving to the hanging pose: " << m.error().message << "\n";
-      return 1;
+      return fail(options, 1, "moving to the hanging pose: " + m.error().message, m.error().code);
     }
   }
   if (!options.json) {
@@ -335,20 +338,18 @@ int run_demo(const DemoOptions& options) {
     const rig::PlannedMove& pm = (*planned)[k];
     hold(pm.move.wait_before_s);
     if (RigSession::stop_requested()) {
-      std::cerr << "swingspin demo: stopped by Ctrl-C before " << pm.move.where
-                << " (the rig holds where it is)\n";
-      return 1;
+      return fail(options, 1,
+                  "stopped by Ctrl-C before " + pm.move.where + " (the rig holds where it is)",
+                  ErrorCode::invalid_state);
     }
     if (const ControllerState cs = s.controller().state();
         cs == ControllerState::fault || cs == ControllerState::stopped) {
-      std::cerr << "swingspin demo: during the wait before " << pm.move.where << ": "
-                << s.halt_text() << "\n";
-      return 1;
+      return fail(options, 1, "during the wait before " + pm.move.where + ": " + s.halt_text(),
+                  ErrorCode::io);
     }
     auto m = run(pm);
     if (!m) {
-      std::cerr << "swingspin demo: " << pm.move.where << ": " << m.error().message << "\n";
-      return 1;
+      return fail(options, 1, pm.move.where + ": " + m.error().message, m.error().code);
     }
     ++index;
     last = *m;
@@ -376,19 +377,16 @@ int run_demo(const DemoOptions& options) {
   auto solved = solve_frames({m0.col(0), m0.col(1), m0.col(2)}, {m1.col(0), m1.col(1), m1.col(2)},
                              {.axis = FrameAxis::F2});
   if (!solved) {
-    std::cerr << "swingspin demo: " << solved.error().message << "\n";
-    return 1;
+    return fail(options, 1, solved.error().message, solved.error().code);
   }
   hold((*planned)[codman_end_index].move.wait_before_s);
   auto home = run((*planned)[codman_end_index]);
   if (!home) {
-    std::cerr << "swingspin demo: going back to the start: " << home.error().message << "\n";
-    return 1;
+    return fail(options, 1, "going back to the start: " + home.error().message, home.error().code);
   }
   auto direct = run((*planned)[codman_end_index + 1]);
   if (!direct) {
-    std::cerr << "swingspin demo: " << direct.error().message << "\n";
-    return 1;
+    return fail(options, 1, direct.error().message, direct.error().code);
   }
   const double agree_deg = rad_to_deg(direct->reached.angular_distance_rad(codman_end));
   const drivers::LoopStats st = s.loop_stats();

@@ -86,18 +86,10 @@ Result<Target> target_from_options(const DriveOptions& o, PlanMode mode) {
 }
 
 /// Reports an error: text on stderr and, with --json, an `error` event on
-/// stdout ({message, code, exit_status}); returns the exit status.
+/// stdout (report_error); returns the exit status.
 int fail(const DriveOptions& o, int status, const std::string& message,
          std::optional<ErrorCode> code = std::nullopt) {
-  std::cerr << "swingspin drive: " << message << "\n";
-  if (o.json) {
-    nlohmann::json j = json::event_json("error");
-    j["message"] = message;
-    j["code"] = code ? nlohmann::json(std::string(to_string(*code))) : nlohmann::json(nullptr);
-    j["exit_status"] = status;
-    std::cout << j.dump() << '\n' << std::flush;
-  }
-  return status;
+  return report_error("drive", o.json, status, message, code);
 }
 
 /// The sequence file, or standard input for "-" (read once into `stdin_text`

@@ -1,8 +1,12 @@
 #include "report.hpp"
 
+#include <iostream>
+
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/isb.hpp"
 #include "swingspin/core/planner.hpp"
+#include "swingspin/json/core_json.hpp"
+#include "swingspin/json/report_json.hpp"
 #include "swingspin/rig/text.hpp"
 
 namespace swingspin::app {
@@ -48,6 +52,19 @@ std::string loop_stats_text(const drivers::LoopStats& stats, bool paced) {
                         1e6 * stats.wake_latency_max_s);
   }
   return text;
+}
+
+int report_error(const char* command, bool json, int exit_status, const std::string& message,
+                 std::optional<ErrorCode> code) {
+  std::cerr << "swingspin " << command << ": " << message << "\n";
+  if (json) {
+    nlohmann::json j = swingspin::json::event_json("error");
+    j["message"] = message;
+    j["code"] = code ? nlohmann::json(std::string(to_string(*code))) : nlohmann::json(nullptr);
+    j["exit_status"] = exit_status;
+    std::cout << j.dump() << '\n' << std::flush;
+  }
+  return exit_status;
 }
 
 }  // namespace swingspin::app

@@ -3,9 +3,12 @@
 // (For machines: swingspin/json/report_json.hpp.)
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
+
+#include "swingspin/core/error.hpp"
 
 #include "swingspin/core/rotation.hpp"
 #include "swingspin/core/swing_spin.hpp"
@@ -30,5 +33,12 @@ nlohmann::json loop_stats_json(const drivers::LoopStats& stats, bool paced);
 /// The same for people: "tick median 1.2 us, p99 3.4 us, max 9.9 us" and,
 /// when paced, "; woke median 55 us, p99 120 us, max 900 us late".
 std::string loop_stats_text(const drivers::LoopStats& stats, bool paced);
+
+/// Reports an error of a rig command (`drive`, `demo`): "swingspin
+/// COMMAND: MESSAGE" on stderr and, with `json`, an `error` event on stdout
+/// ({message, code: the error's name or null, exit_status}); returns
+/// `exit_status`.
+int report_error(const char* command, bool json, int exit_status, const std::string& message,
+                 std::optional<ErrorCode> code = std::nullopt);
 
 }  // namespace swingspin::app

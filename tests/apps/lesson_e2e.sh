@@ -8,7 +8,8 @@
 #    demo, and moves nothing (the pose over a port is unchanged after it);
 #  - a move with a large joint travel for a small turn is announced before
 #    it starts;
-#  - --json errors are an object on stdout; --sequence - reads stdin;
+#  - --json errors (drive and demo) are an object on stdout; --sequence -
+#    reads stdin;
 #  - the demo run twice in a row over a port gives the same conclusion;
 #  - a lost link is reported in plain words, with where and how to go on;
 #  - drive --resume after Ctrl-C starts from the measured pose and goes on.
@@ -178,6 +179,27 @@ if ((status == 1)) && grep -q '<stdin>:2' "$tmp/err" && ! grep -q '"event":"move
   pass "a bad line on standard input names <stdin>:2 and moves nothing"
 else
   fail "a bad line on standard input names <stdin>:2 and moves nothing (exit $status)" "$tmp/err"
+fi
+
+# demo --json as well: an error object on stdout, the text on stderr.
+status=0
+timeout 60 "$bin" demo --json --rig "$tmp/no-such-rig.toml" > "$tmp/out" 2> "$tmp/err" || status=$?
+if ((status == 1)) && jq -s -e 'length == 1 and (.[0] | .event == "error" and .code == "not_found" and .exit_status == 1 and (.message | test("no-such-rig.toml")))' "$tmp/out" > /dev/null &&
+  grep -q 'swingspin demo: rig file not found' "$tmp/err"; then
+  pass "demo --json reports a missing rig file as an error object on stdout and text on stderr"
+else
+  fail "demo --json reports a missing rig file as an error object (exit $status)" "$tmp/out"
+fi
+timeout 120 "$bin" demo --json --realtime > "$tmp/demo_stop.out" 2> "$tmp/demo_stop.err" &
+demo_pid=$!
+wait_until 120 grep -q '"event":"step"' "$tmp/demo_stop.out"
+kill -INT "$demo_pid" 2> /dev/null
+wait "$demo_pid" && status=0 || status=$?
+if ((status == 1)) && jq -s -e 'map(select(.event == "error")) | length == 1 and (.[0] | (.message | test("Ctrl-C")) and .exit_status == 1)' "$tmp/demo_stop.out" > /dev/null &&
+  grep -q 'Ctrl-C' "$tmp/demo_stop.err"; then
+  pass "demo --json stopped by Ctrl-C ends with an error object naming it"
+else
+  fail "demo --json stopped by Ctrl-C ends with an error object (exit $status)" "$tmp/demo_stop.out"
 fi
 
 # --- over a port: --check moves nothing; the demo twice gives one conclusion ----------
