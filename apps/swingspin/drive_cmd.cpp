@@ -383,6 +383,7 @@ int run_drive(const DriveOptions& options) {
       report.peak_speed_rad_s = m->peak_speed_rad_s;
       nlohmann::json j = json::move_report_json("move", report);
       j["commanded_peak_speed_deg_s"] = deg3(m->commanded_peak_speed_rad_s);
+      j["proven_speed_deg_s"] = deg3(m->proven_speed_rad_s);
       std::cout << j.dump() << '\n' << std::flush;
     } else {
       std::printf("  planned: swing %.1f deg, then spin %.1f deg\n",
@@ -393,6 +394,9 @@ int run_drive(const DriveOptions& options) {
                   isb_columns(m->reached).c_str(), rad_to_deg(m->error_rad), m->time_taken_s);
       std::printf("  from the start: swing %.1f deg, spin %.1f deg\n",
                   rad_to_deg(rel.swing_angle_rad), rad_to_deg(rel.spin_angle_rad));
+    }
+    if (!m->overspeed.empty()) {
+      return fail(options, 1, t.label + ": " + m->overspeed, ErrorCode::device);
     }
     if (auto short_by = rig::short_of_target(*rig, rig_path, pm, *m, tolerance_rad)) {
       return fail(options, 1, t.label + ": " + *short_by, ErrorCode::out_of_range);

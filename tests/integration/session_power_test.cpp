@@ -22,11 +22,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <fstream>
 #include <memory>
 #include <optional>
+#include <random>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -34,6 +36,7 @@
 
 #include "swingspin/drivers/dynamixel.hpp"
 #include "swingspin/drivers/serial_port.hpp"
+#include "swingspin/sim/sim_clock.hpp"
 #include "wire_rig.hpp"
 
 namespace swingspin::test {
@@ -716,6 +719,124 @@ TEST(UnpoweredHold, ADynamixelRigHeldUnpoweredForManyHealthChecksLatchesNoFault)
     EXPECT_NEAR(reached[i], second[i], s.deadband_rad(i) + 1e-6) << "joint " << i + 1;
   }
 }
+
+// --- (d) measured speeds: a real overspeed against timing jitter -------------
+
+/// Servos on a simulated clock shared with the session: each stands at its
+/// last command (ideal), read back as whole units. `jitter_s`: every reply
+/// takes a random time in [0, jitter_s] (seeded), after the servos sampled
+/// their position, as over a USB serial port. `ahead`: joint 1 runs ahead
+/// of its command, `ahead` times as far from the start as commanded (up
+/// to the target): it really moves faster than commanded.
+class SpeedBus final : public ServoBus {
+ public:
+  SpeedBus(sim::SimClock& clock, const Units& start) : clock_(clock), start_(start), pos_(start) {}
+  bool activate(const Units& hold) noexcept override {
+    active_ = true;
+    pos_ = hold;
+    return true;
+  }
+  void deactivate() noexcept override { active_ = false; }
+  bool write_targets(const Units& units) noexcept override {
+    if (!active_) {
+      return false;
+    }
+    pos_ = units;
+    return true;
+  }
+  [[nodiscard]] std::optional<Units> read_positions() noexcept override {
+    Units u = pos_;
+    if (ahead > 1.0) {
+      const double span = target[0] - start_[0];
+      const double f = span == 0.0 ? 1.0 : std::min(1.0, ahead * (u[0] - start_[0]) / span);
+      u[0] = start_[0] + f * span;
+    }
+    for (double& v : u) {
+      v = std::round(v);
+    }
+    if (jitter_s > 0.0) {
+      (void)clock_.advance(std::uniform_real_distribution<double>(0.0, jitter_s)(rng_));
+    }
+    return u;
+  }
+  [[nodiscard]] bool has_position_feedback() const noexcept override { return true; }
+  [[nodiscard]] DeviceState state() const noexcept override {
+    return active_ ? DeviceState::active : DeviceState::inactive;
+  }
+  [[nodiscard]] DeviceFault fault() const noexcept override { return DeviceFault::none; }
+
+  double jitter_s = 0.0;
+  double ahead = 1.0;
+  Units target{};
+
+ private:
+  sim::SimClock& clock_;
+  Units start_;
+  Units pos_;
+  bool active_ = false;
+  std::mt19937_64 rng_{7};
+};
+
+struct SpeedCase {
+  const char* name;
+  double jitter_s;
+  double ahead;
+};
+
+class MeasuredSpeed : public ::testing::TestWithParam<SpeedCase> {};
+
+TEST_P(MeasuredSpeed, OnlyARealOverspeedIsAFault) {
+  const SpeedCase c = GetParam();
+  const RigDescription rig = load_rig("rigs/gimbal_yxy_dynamixel.toml");
+  sim::SimClock clock;
+  const JointAngles from{0.0, 0.0, 0.0};
+  JointAngles to = from;
+  to[0] = std::clamp(1.2, rig.joints[0].min_rad, rig.joints[0].max_rad);
+  auto bus = std::make_unique<SpeedBus>(clock, units_of(rig, from));
+  bus->jitter_s = c.jitter_s;
+  bus->ahead = c.ahead;
+  bus->target = units_of(rig, to);
+  swingspin::rig::HardwareParts parts;
+  parts.bus = std::move(bus);
+  parts.description = "speed bus";
+  parts.clock = &clock;
+  swingspin::rig::SessionOptions so;
+  so.settle_timeout_s = 0.3;
+  auto made = swingspin::rig::RigSession::open_hardware(rig, so, std::move(parts));
+  ASSERT_TRUE(made) << made.error().message;
+  auto m = (*made)->move_joints(to);
+  ASSERT_TRUE(m) << m.error().message;
+  const double limit = rig.joints[0].max_speed_rad_s;
+  // The plan kept the limit: what was commanded is not the question.
+  ASSERT_LE(m->commanded_peak_speed_rad_s[0], limit);
+  ASSERT_GT(m->commanded_peak_speed_rad_s[0], 0.5 * limit);
+  if (c.ahead > 1.0) {
+    EXPECT_GT(m->proven_speed_rad_s[0], limit);
+    EXPECT_THAT(m->overspeed, AllOf(HasSubstr("overspeed fault"), HasSubstr("joint 1"),
+                                    HasSubstr("max_speed_deg_s")));
+  } else {
+    // Jitter and whole units alone never prove more than was commanded.
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_LE(m->proven_speed_rad_s[i], m->commanded_peak_speed_rad_s[i] * (1.0 + 1e-9))
+          << "joint " << i + 1;
+    }
+    EXPECT_EQ(m->overspeed, "");
+    if (c.jitter_s > 0.0) {
+      // The control: over the replies' arrival times alone, the jitter
+      // makes the same motion look faster than it was commanded.
+      EXPECT_GT(m->peak_speed_rad_s[0], m->commanded_peak_speed_rad_s[0]);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Buses, MeasuredSpeed,
+                         ::testing::Values(SpeedCase{"Ideal", 0.0, 1.0},
+                                           SpeedCase{"Jitter15ms", 0.015, 1.0},
+                                           SpeedCase{"RunsAhead", 0.0, 2.0},
+                                           SpeedCase{"RunsAheadWithJitter", 0.015, 2.0}),
+                         [](const ::testing::TestParamInfo<SpeedCase>& p) {
+                           return std::string(p.param.name);
+                         });
 
 }  // namespace
 }  // namespace swingspin::test

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <csignal>
 
+#include "swingspin/core/angles.hpp"
 #include "swingspin/core/kinematics.hpp"
 
 namespace swingspin::rig {
@@ -50,6 +51,20 @@ class PacedClock final : public Clock {
   sim::SimClock& sim_;
   drivers::SystemClock wall_;
   double wall0_;
+};
+
+/// A clock owned elsewhere (HardwareParts::clock).
+class ForwardingClock final : public Clock {
+ public:
+  explicit ForwardingClock(Clock& inner) : inner_(inner) {}
+  [[nodiscard]] double now_s() const noexcept override { return inner_.now_s(); }
+  void sleep_until(double t_s) noexcept override { inner_.sleep_until(t_s); }
+  [[nodiscard]] double wake_lateness_s(double deadline_s) const noexcept override {
+    return inner_.wake_lateness_s(deadline_s);
+  }
+
+ private:
+  Clock& inner_;
 };
 
 }  // namespace
@@ -104,7 +119,11 @@ Result<std::unique_ptr<RigSession>> RigSession::open_hardware(
   std::unique_ptr<RigSession> s(new RigSession(rig, options));
   s->hw_ = std::move(parts);
   s->description_ = s->hw_.description;
-  s->pacing_ = std::make_unique<drivers::SystemClock>();
+  if (s->hw_.clock != nullptr) {
+    s->pacing_ = std::make_unique<ForwardingClock>(*s->hw_.clock);
+  } else {
+    s->pacing_ = std::make_unique<drivers::SystemClock>();
+  }
   s->t_open_s_ = s->pacing_->now_s();
   s->realtime_ = drivers::try_realtime(50);
   s->controller_ = std::make_unique<Controller>(s->rig_, *s->hw_.bus, s->hw_.estop.get());
@@ -484,37 +503,58 @@ Result<MoveResult> RigSession::execute(const Rotation& target,
   // Progress progress_hz times a second of rig time, between bursts of ticks.
   const double progress_period_s = 1.0 / std::clamp(options_.progress_hz, 1.0, 1000.0);
   const auto burst = static_cast<std::size_t>(std::max(1.0, std::round(progress_period_s / dt)));
-  // Joint speeds from positions measured at least kSpeedSpan_s apart, over
-  // the time that really passed between the two: on hardware a position is
-  // a bus read (at irregular times, and it may fail: then none is taken),
-  // so one tick's difference over the nominal period overstated the speed.
+  // Joint speeds from positions read at least kSpeedSpan_s apart. Each
+  // reading is bracketed by the clock before the request and after the
+  // reply: the nominal speed is over the brackets' middles, the proven
+  // one (MoveResult::proven_speed_rad_s) over the widest time the brackets
+  // allow, less one position unit, so that neither the arrival times'
+  // jitter nor the resolution can make a speed look over its limit.
   constexpr double kSpeedSpan_s = 0.02;
-  const auto measure = [this]() -> std::optional<JointAngles> {
-    if (sim_ || !hw_.bus->has_position_feedback()) {
-      return measured_angles_rad();
-    }
-    if (auto units = hw_.bus->read_positions()) {
-      return controller_->to_angles(*units);
-    }
-    return std::nullopt;
+  const bool feedback_speeds = sim_ || hw_.bus->has_position_feedback();
+  JointAngles resolution_rad{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    resolution_rad[i] = sim_ ? 0.0 : 1.0 / std::abs(rig_.joints[i].servo.units_per_rad);
+  }
+  struct Reading {
+    JointAngles angles_rad{};
+    double before_s = 0.0;  ///< the clock just before the request
+    double after_s = 0.0;   ///< and just after the reply
   };
-  JointAngles last = measured_angles_rad();
-  double last_s = time_s();
+  const auto read = [this]() -> std::optional<Reading> {
+    Reading rd;
+    rd.before_s = time_s();
+    if (sim_ || !hw_.bus->has_position_feedback()) {
+      rd.angles_rad = measured_angles_rad();
+    } else if (auto units = hw_.bus->read_positions()) {
+      rd.angles_rad = controller_->to_angles(*units);
+    } else {
+      return std::nullopt;
+    }
+    rd.after_s = time_s();
+    return rd;
+  };
+  Reading last{measured_angles_rad(), time_s(), time_s()};
   auto track_speed = [&] {
-    if (time_s() - last_s < kSpeedSpan_s - 1e-9) {
+    if (time_s() - last.after_s < kSpeedSpan_s - 1e-9) {
       return;
     }
-    const std::optional<JointAngles> now = measure();
+    const std::optional<Reading> now = read();
     if (!now) {
       return;
     }
-    const double t_s = time_s();  // after the read (which may have waited)
+    const double mid_dt_s = 0.5 * (now->before_s + now->after_s - last.before_s - last.after_s);
+    const double widest_dt_s = now->after_s - last.before_s;
     for (std::size_t i = 0; i < 3; ++i) {
-      r.peak_speed_rad_s[i] =
-          std::max(r.peak_speed_rad_s[i], std::abs((*now)[i] - last[i]) / (t_s - last_s));
+      const double moved = std::abs(now->angles_rad[i] - last.angles_rad[i]);
+      if (mid_dt_s > 0.0) {
+        r.peak_speed_rad_s[i] = std::max(r.peak_speed_rad_s[i], moved / mid_dt_s);
+      }
+      if (feedback_speeds && widest_dt_s > 0.0) {
+        r.proven_speed_rad_s[i] = std::max(r.proven_speed_rad_s[i],
+                                           std::max(0.0, moved - resolution_rad[i]) / widest_dt_s);
+      }
     }
     last = *now;
-    last_s = t_s;
   };
   while (!controller_->plan_done() && controller_->state() == ControllerState::moving) {
     for (std::size_t k = 0; k < burst && !controller_->plan_done(); ++k) {
@@ -541,10 +581,33 @@ Result<MoveResult> RigSession::execute(const Rotation& target,
     track_speed();
   }
   r.time_taken_s = time_s() - t0;
+  r.overspeed = overspeed_text(r.proven_speed_rad_s);
   r.reached = measured_orientation();
   r.error_rad = r.reached.angular_distance_rad(target);
   r.final_angles_rad = measured_angles_rad();
   return r;
+}
+
+std::string RigSession::overspeed_text(const JointAngles& proven_rad_s) const {
+  std::string text;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const JointSpec& j = rig_.joints[i];
+    if (proven_rad_s[i] > j.max_speed_rad_s * (1.0 + 1e-9)) {
+      text += std::string(text.empty() ? "" : "; ") + "joint " + std::to_string(i + 1) + " (" +
+              j.name + ") moved at least " +
+              std::to_string(static_cast<int>(std::floor(rad_to_deg(proven_rad_s[i])))) +
+              " deg/s, over its limit of " +
+              std::to_string(static_cast<int>(std::lround(rad_to_deg(j.max_speed_rad_s)))) +
+              " deg/s (max_speed_deg_s)";
+    }
+  }
+  if (text.empty()) {
+    return text;
+  }
+  return "overspeed fault: " + text +
+         ", although every command kept the limit: the servo did not follow its command (a "
+         "slipping horn or coupling, a servo set to a faster profile, a wrong servo.per_deg "
+         "in the rig file). Check the model before going on";
 }
 
 void RigSession::install_stop_signals() {

@@ -40,6 +40,9 @@ struct HardwareParts {
   /// optional: servo power, off on stop and fault, on again by recover()
   std::unique_ptr<DigitalOutput> power;
   std::string description;  ///< for the user: "Maestro on /dev/ttyACM0"
+  /// optional: the session's clock instead of the system clock (a test's
+  /// simulated time, shared with a fake bus); must outlive the session
+  Clock* clock = nullptr;
 };
 
 struct SessionOptions {
@@ -75,12 +78,25 @@ struct MoveResult {
   Rotation reached = Rotation::identity();  ///< measured on the rig after settling
   double error_rad = 0.0;
   double plan_duration_s = 0.0;
-  double time_taken_s = 0.0;       ///< rig time from start to settled
-  SwingSpin swing_spin;            ///< of the planned rotation, relative to the long axis
-  JointAngles peak_speed_rad_s{};  ///< measured on the rig
+  double time_taken_s = 0.0;  ///< rig time from start to settled
+  SwingSpin swing_spin;       ///< of the planned rotation, relative to the long axis
+  /// Measured on the rig: position differences over the time between the
+  /// readings (the middle of each reading's bracket, below).
+  JointAngles peak_speed_rad_s{};
   /// The plan's own peak speeds (what was commanded), beside the measured
   /// ones: over a port, measured speeds include the servos' own response.
   JointAngles commanded_peak_speed_rad_s{};
+  /// The least speed the readings prove, per joint: each reading is
+  /// bracketed by the clock just before the request and just after the
+  /// reply (the device sampled its position in between; in process the
+  /// simulated clock is the device's own, exact), so between two readings
+  /// a joint moved at least (|difference| - one position unit) over (the
+  /// later reply - the earlier request). Timing jitter and the position's
+  /// resolution cannot raise it; only motion can. 0 without feedback.
+  JointAngles proven_speed_rad_s{};
+  /// Set when a joint's proven speed exceeds its limit (max_speed_deg_s):
+  /// a real overspeed, a fault, in plain words. Empty otherwise.
+  std::string overspeed;
   JointAngles final_angles_rad{};
 };
 
@@ -237,6 +253,8 @@ class RigSession {
   Result<MoveResult> move_to_timed(const Rotation& target, PlanMode mode,
                                    const std::function<void(const MoveProgress&)>& progress);
   void run_ticks(std::size_t n);
+  /// MoveResult::overspeed for these proven speeds.
+  [[nodiscard]] std::string overspeed_text(const JointAngles& proven_rad_s) const;
 
   RigDescription rig_;
   SessionOptions options_;
