@@ -182,10 +182,15 @@ int run_demo(const DemoOptions& options) {
       show(s.measured_orientation());
     }
   };
-  auto run = [&](const rig::PlannedMove& pm) {
+  // A move whose readings prove a joint over its speed limit is a fault
+  // (MoveResult::overspeed): the demo stops there, as on any other fault.
+  auto run = [&](const rig::PlannedMove& pm) -> Result<MoveResult> {
     auto m = s.run_plan(pm.plan, progress);
     show(s.measured_orientation());
     publisher.flush();
+    if (m && !m->overspeed.empty()) {
+      return Error{ErrorCode::device, m->overspeed};
+    }
     return m;
   };
   // Every "from the start" figure is measured from the hanging pose (the
