@@ -3,8 +3,9 @@
 // feedback: a target given as any quaternion or as joint angles (inside the
 // limits or not, NaN among them), a plan in any mode at any loop rate, then
 // ticked on a servo bus that fails writes, loses activation and reports
-// any position as its feedback, with e-stops and acknowledgements at any
-// tick. No command outside the limits, ever: every plan the planner
+// any position as its feedback, with e-stops, acknowledgements, servo power
+// cuts and restarts at any tick. No command outside the limits, ever, and
+// none at all in an unpowered hold: every plan the planner
 // returns keeps the joint limits, speeds and accelerations (from its
 // samples, by finite differences), every unit the bus is sent is finite
 // and inside the servo range and maps to an angle inside the joint limits,
@@ -203,10 +204,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         static_cast<void>(controller.acknowledge_stop());
         static_cast<void>(controller.load_plan(&p));  // refused unless it starts here
         break;
+      case 3:
+        controller.hold_unpowered();  // the servo power cut
+        break;
+      case 4:
+        if (controller.unpowered() && !estop.pressed) {  // powered again, re-measured
+          static_cast<void>(controller.start(controller.command_rad()));
+        }
+        break;
       default:
         break;
     }
+    const bool unpowered = controller.unpowered();
+    const auto writes_before = bus.writes;
     const ss::TickReport r = controller.tick();
+    FUZZ_CHECK(!unpowered || (bus.writes == writes_before && !r.wrote),
+               "tick %zu: a command was written in an unpowered hold", n);
     if (r.wrote && r.state == ss::ControllerState::moving) {
       if (have_previous && r.plan_tick == previous_tick + 1) {
         for (std::size_t i = 0; i < 3; ++i) {
