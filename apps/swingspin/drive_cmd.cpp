@@ -87,18 +87,10 @@ Result<Target> target_from_options(const DriveOptions& o, PlanMode mode) {
 }
 
 /// Reports an error: text on stderr and, with --json, an `error` event on
-/// stdout ({message, code, exit_status}); returns the exit status.
+/// stdout (report_error); returns the exit status.
 int fail(const DriveOptions& o, int status, const std::string& message,
          std::optional<ErrorCode> code = std::nullopt) {
-  std::cerr << "swingspin drive: " << message << "\n";
-  if (o.json) {
-    nlohmann::json j = json::event_json("error");
-    j["message"] = message;
-    j["code"] = code ? nlohmann::json(std::string(to_string(*code))) : nlohmann::json(nullptr);
-    j["exit_status"] = status;
-    std::cout << j.dump() << '\n' << std::flush;
-  }
-  return status;
+  return report_error("drive", o.json, status, message, code);
 }
 
 /// The sequence file, or standard input for "-" (read once into `stdin_text`
@@ -194,6 +186,42 @@ void print_check(const DriveOptions& o, const RigDescription& rig, const Rotatio
   }
 }
 
+/// The session, opened as --resume asks: a latched fault acknowledged.
+/// Without --resume a latched fault refuses the run, saying how to go on.
+Result<std::unique_ptr<RigSession>> open_drive_session(const DriveOptions& o,
+                                                       const RigDescription& rig,
+                                                       const std::string& rig_path,
+                                                       SessionOptions so) {
+  so.acknowledge_latched = o.resume;
+  auto session = swingspin::rig::open_session(rig, rig_path, o.backend, so);
+  if (!session && session.error().code == ErrorCode::invalid_state && !o.resume) {
+    return Error{session.error().code,
+                 session.error().message +
+                     ". To acknowledge it, run the command again with --resume: it clears the "
+                     "fault, measures where the arm stands and goes on from there"};
+  }
+  return session;
+}
+
+/// --resume: what was acknowledged, and the pose measured before planning.
+void report_resume(const DriveOptions& o, const RigSession& s, const Rotation& start) {
+  if (!o.resume) {
+    return;
+  }
+  const std::string& ack = s.acknowledged_at_open();
+  if (o.json) {
+    nlohmann::json j = json::event_json("resume");
+    j["acknowledged"] = ack.empty() ? nlohmann::json(nullptr) : nlohmann::json(ack);
+    j["start"] = json::pose_json(start);
+    std::cout << j.dump() << '\n' << std::flush;
+    return;
+  }
+  std::printf(
+      "  resume: %s; the arm stands at ISB %s (measured), every move is planned from "
+      "there\n",
+      ack.empty() ? "nothing was latched" : ack.c_str(), isb_columns(start).c_str());
+}
+
 void progress_line(const MoveProgress& p) {
   const int width = 30;
   const int filled = static_cast<int>(p.fraction * width);
@@ -236,7 +264,7 @@ int run_drive(const DriveOptions& options) {
   SessionOptions so;
   so.rate_hz = options.rate_hz;
   so.realtime = options.realtime;
-  auto session = swingspin::rig::open_session(*rig, rig_path, options.backend, so);
+  auto session = open_drive_session(options, *rig, rig_path, so);
   if (!session) {
     return fail(options, 1, session.error().message, session.error().code);
   }
@@ -305,6 +333,7 @@ int run_drive(const DriveOptions& options) {
       std::printf("  (hobby servos report no position: the poses shown are the commands)\n");
     }
   }
+  report_resume(options, s, start);
   JointAngles peak{};
   JointAngles peak_commanded{};
   double worst_error = 0.0;
@@ -379,6 +408,7 @@ int run_drive(const DriveOptions& options) {
       report.peak_speed_rad_s = m->peak_speed_rad_s;
       nlohmann::json j = json::move_report_json("move", report);
       j["commanded_peak_speed_deg_s"] = deg3(m->commanded_peak_speed_rad_s);
+      j["proven_speed_deg_s"] = deg3(m->proven_speed_rad_s);
       std::cout << j.dump() << '\n' << std::flush;
     } else {
       std::printf("  planned: swing %.1f deg, then spin %.1f deg\n",
@@ -389,6 +419,9 @@ int run_drive(const DriveOptions& options) {
                   isb_columns(m->reached).c_str(), rad_to_deg(m->error_rad), m->time_taken_s);
       std::printf("  from the start: swing %.1f deg, spin %.1f deg\n",
                   rad_to_deg(rel.swing_angle_rad), rad_to_deg(rel.spin_angle_rad));
+    }
+    if (!m->overspeed.empty()) {
+      return fail(options, 1, t.label + ": " + m->overspeed, ErrorCode::device);
     }
     if (auto short_by = rig::short_of_target(*rig, rig_path, pm, *m, tolerance_rad)) {
       return fail(options, 1, t.label + ": " + *short_by, ErrorCode::out_of_range);

@@ -8,6 +8,11 @@
 // it on), and comes back on with recover() before the bus is activated
 // again, so that nothing is ever commanded to unpowered servos.
 //
+// While the power is cut the controller holds without writing (an
+// unpowered hold): not one write reaches the fake bus in a long hold, and
+// (c) a Dynamixel rig on the wire, its servos silent while unpowered, held
+// for many health-check intervals latches no fault and recovers.
+//
 // (b) Through open_session and the rig file, against a simulated servo
 // controller on a pty: a rig file that requires an e-stop the machine
 // cannot open (or names a power line it cannot open) makes opening the
@@ -17,16 +22,21 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <fstream>
 #include <memory>
 #include <optional>
+#include <random>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "swingspin/drivers/dynamixel.hpp"
+#include "swingspin/drivers/serial_port.hpp"
+#include "swingspin/sim/sim_clock.hpp"
 #include "wire_rig.hpp"
 
 namespace swingspin::test {
@@ -114,6 +124,7 @@ class FakeBus final : public ServoBus {
     }
   }
   bool write_targets(const Units& units) noexcept override {
+    ++write_calls_;
     if (state_ != DeviceState::active) {
       return false;
     }
@@ -163,7 +174,16 @@ class FakeBus final : public ServoBus {
   Status clear_fault() override { return reconnect(); }
   /// The unpowered arm drops: the servos stand elsewhere than commanded.
   void sag(const Units& to) { pos_ = to; }
+  /// The device latches a fault by itself (as a driver finds on its next
+  /// transaction: a lost link, an error status).
+  void latch_fault() {
+    state_ = DeviceState::fault;
+    fault_ = DeviceFault::device_error;
+  }
   [[nodiscard]] const Units& position() const noexcept { return pos_; }
+
+  /// Every write_targets call, accepted or not.
+  [[nodiscard]] std::uint64_t write_calls() const noexcept { return write_calls_; }
 
   int fail_writes = 0;            ///< the next n writes fail
   bool fault_on_failure = false;  ///< and the bus latches a fault on them
@@ -175,6 +195,7 @@ class FakeBus final : public ServoBus {
   DeviceFault fault_ = DeviceFault::none;
   Units pos_;
   Units last_;
+  std::uint64_t write_calls_ = 0;
 };
 
 ServoBus::Units units_of(const RigDescription& rig, const JointAngles& a) {
@@ -274,6 +295,12 @@ TEST_P(SessionPower, EstopCutsThePowerAndRecoverPowersTheServosBeforeReactivatin
   s.hold(0.05);
   EXPECT_EQ(s.controller().state(), ControllerState::stopped);
   EXPECT_FALSE(f->log.power) << "the power must go off when the e-stop latches";
+
+  // Held unpowered for many ticks: nothing is written (an unpowered hold).
+  const std::uint64_t writes_before = f->bus->write_calls();
+  s.hold(2.0);
+  EXPECT_EQ(s.controller().state(), ControllerState::stopped);
+  EXPECT_EQ(f->bus->write_calls(), writes_before) << "written to the unpowered servos";
 
   // Still pressed: recover() refuses and the power stays off.
   auto refused = s.recover();
@@ -401,12 +428,11 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   auto f = open_fake_rig(feedback);
   ASSERT_NE(f, nullptr);
   swingspin::rig::RigSession& s = *f->session;
-  // Pressed, then the bus faults while the rig holds.
+  // Pressed, then the bus faults while the rig holds unpowered.
   f->estop->pressed = true;
   s.hold(0.03);
   ASSERT_FALSE(f->log.power);
-  f->bus->fail_writes = 1;
-  f->bus->fault_on_failure = true;
+  f->bus->latch_fault();
   s.hold(0.03);
   ASSERT_EQ(s.bus().state(), DeviceState::fault);
 
@@ -424,14 +450,69 @@ TEST_P(SessionPower, NoPowerForAReconnectWhileTheEstopIsPressed) {
   ASSERT_TRUE(ok) << ok.error().message;
   EXPECT_TRUE(f->log.power);
   EXPECT_EQ(s.controller().state(), ControllerState::idle);
-  // The first hold ends on the tick the e-stop latched; the second, begun
-  // stopped, ends on the tick whose failed write faults the bus.
+  // The first hold ends on the tick the e-stop latched; the second writes
+  // nothing (an unpowered hold).
   EXPECT_THAT(f->log.events, ElementsAre("power on", "activate", "write", "power off",
                                          "reconnect unpowered", "power on", "activate"));
   EXPECT_THAT(f->log.power_states, ElementsAre(true, false, true));
   auto again = s.move_joints(small_step(f->rig, s.controller().command_rad(), 0.05));
   ASSERT_TRUE(again) << again.error().message;
   EXPECT_EQ(f->log.unpowered_motion, 0);
+}
+
+// A new run after a stop (drive --resume): a bus that opens with a latched
+// fault refuses the session unless acknowledge_latched is set; with it the
+// fault is cleared through the bus's lifecycle face, the pose measured then
+// (where the servos stand, not the zero pose) is where the controller
+// starts and holds, and the next move runs from there.
+TEST_P(SessionPower,
+       ALatchedFaultAtOpenIsRefusedUnlessAcknowledgedThenItStartsFromTheMeasuredPose) {
+  const bool feedback = GetParam();
+  for (const bool acknowledge : {false, true}) {
+    SCOPED_TRACE(acknowledge ? "acknowledged" : "not acknowledged");
+    const RigDescription rig =
+        load_rig(feedback ? "rigs/gimbal_yxy_dynamixel.toml" : "rigs/gimbal_yxy_maestro.toml");
+    DeviceLog log;
+    const JointAngles stands = small_step(rig, {0.0, 0.0, 0.0}, 0.2);
+    auto bus = std::make_unique<FakeBus>(log, units_of(rig, stands), feedback);
+    FakeBus* b = bus.get();
+    b->latch_fault();
+    swingspin::rig::HardwareParts parts;
+    parts.bus = std::move(bus);
+    parts.power = std::make_unique<FakePower>(log);
+    parts.power->set(true);
+    parts.description = "fake bus";
+    swingspin::rig::SessionOptions so;
+    so.settle_timeout_s = 0.3;
+    so.acknowledge_latched = acknowledge;
+    auto s = swingspin::rig::RigSession::open_hardware(
+        rig, so, std::move(parts), feedback ? std::nullopt : std::optional<JointAngles>(stands));
+    if (!acknowledge) {
+      ASSERT_FALSE(s);
+      EXPECT_EQ(s.error().code, ErrorCode::invalid_state);
+      EXPECT_THAT(s.error().message,
+                  AllOf(HasSubstr("latched a fault (device_error)"), HasSubstr("nothing moved")));
+      EXPECT_THAT(log.events, ElementsAre("power on")) << "nothing activated, nothing written";
+      continue;
+    }
+    ASSERT_TRUE(s) << s.error().message;
+    swingspin::rig::RigSession& session = **s;
+    EXPECT_THAT(session.acknowledged_at_open(),
+                AllOf(HasSubstr("fake bus"), HasSubstr("device_error"), HasSubstr("acknowledged")));
+    EXPECT_THAT(log.events, ElementsAre("power on", "reconnect", "activate"));
+    ASSERT_TRUE(log.last_activation_hold);
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_NEAR((*log.last_activation_hold)[i], units_of(rig, stands)[i], 1e-6)
+          << "activated holding where the servos stand (joint " << i << ")";
+      EXPECT_NEAR(session.controller().command_rad()[i], stands[i], 1e-9);
+    }
+    const JointAngles next = small_step(rig, stands, 0.05);
+    auto m = session.move_joints(next);
+    ASSERT_TRUE(m) << m.error().message;
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_NEAR(b->position()[i], units_of(rig, next)[i], 1e-6) << "joint " << i;
+    }
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Buses, SessionPower, ::testing::Values(true, false),
@@ -540,6 +621,220 @@ INSTANTIATE_TEST_SUITE_P(Rigs, RequiredDevices,
                          ::testing::Values(WireCase{"rigs/gimbal_yxy_maestro.toml", "Maestro"},
                                            WireCase{"rigs/gimbal_yxy_dynamixel.toml", "Dynamixel"}),
                          [](const ::testing::TestParamInfo<WireCase>& p) {
+                           return std::string(p.param.name);
+                         });
+
+// --- (c) the unpowered hold of a Dynamixel rig on the wire ------------------
+
+/// The servo power of a simulated Dynamixel bus on the wire: off, the
+/// servos hear and answer nothing (every byte either way is lost) and go
+/// limp; on, the line is clean again.
+class WirePower final : public DigitalOutput {
+ public:
+  explicit WirePower(WireRig& w) : w_(w) {}
+  void set(bool on) noexcept override {
+    if (on == on_) {
+      return;
+    }
+    on_ = on;
+    sim::wire::LinkFaults f;
+    if (!on) {
+      f.to_device.drop_rate = 1.0;
+      f.from_device.drop_rate = 1.0;
+      w_.server->with_rig([](sim::SimRig& r) { r.bus().deactivate(); });
+    }
+    (void)w_.server->set_faults(w_.servos, f);
+  }
+
+ private:
+  WireRig& w_;
+  bool on_ = true;
+};
+
+TEST(UnpoweredHold, ADynamixelRigHeldUnpoweredForManyHealthChecksLatchesNoFault) {
+  const RigDescription rig = load_rig("rigs/gimbal_yxy_dynamixel.toml");
+  LinkDir dir;
+  WireRig w = start_wire_rig(rig, dir.file("servos"));
+  drivers::SerialOptions so;
+  so.port = w.link;
+  so.baud = 57600;
+  drivers::StreamOpener opener = [so]() -> Result<std::unique_ptr<drivers::ByteStream>> {
+    auto p = drivers::open_serial(so);
+    if (!p) {
+      return p.error();
+    }
+    return std::unique_ptr<drivers::ByteStream>(std::move(p).value());
+  };
+  drivers::DynamixelOptions dx;
+  dx.baud = so.baud;
+  auto bus = drivers::DynamixelBus::open(rig, nullptr, opener, dx);
+  ASSERT_TRUE(bus) << bus.error().message;
+  drivers::DynamixelBus* dyn = bus->get();
+  swingspin::rig::HardwareParts parts;
+  parts.bus = std::move(bus).value();
+  auto estop = std::make_unique<FakeEstop>();
+  FakeEstop* button = estop.get();
+  parts.estop = std::move(estop);
+  parts.power = std::make_unique<WirePower>(w);
+  parts.description = "simulated Dynamixel bus";
+  swingspin::rig::SessionOptions opts;
+  opts.rate_hz = 100.0;
+  opts.power_on_settle_s = 0.05;
+  auto made = swingspin::rig::RigSession::open_hardware(rig, opts, std::move(parts));
+  ASSERT_TRUE(made) << made.error().message;
+  swingspin::rig::RigSession& s = **made;
+
+  const JointAngles first = small_step(rig, s.measured_angles_rad(), 0.1);
+  auto m = s.move_joints(first);
+  ASSERT_TRUE(m) << m.error().message;
+
+  button->pressed = true;
+  s.hold(0.05);
+  ASSERT_EQ(s.controller().state(), ControllerState::stopped);
+  // 3 s at 100 Hz: 30 health-check intervals of 10 writes (the driver's
+  // default); writing, the first due check would time out against the
+  // silent servos and three in a row latch a fault.
+  const DeviceCounters before = dyn->status().counters;
+  s.hold(3.0);
+  const DeviceCounters after = dyn->status().counters;
+  EXPECT_EQ(s.bus().state(), DeviceState::active) << dyn->status().last_error;
+  EXPECT_EQ(s.controller().state(), ControllerState::stopped);
+  EXPECT_EQ(s.controller().fault(), ControlFault::none);
+  EXPECT_EQ(after.transactions, before.transactions) << "the unpowered servos were talked to";
+  EXPECT_EQ(after.timeouts, before.timeouts);
+
+  // Released and recovered: powered, re-measured, and moving again from
+  // where the limp servos stand.
+  button->pressed = false;
+  auto ok = s.recover();
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_EQ(s.controller().state(), ControllerState::idle);
+  EXPECT_EQ(s.bus().state(), DeviceState::active);
+  const JointAngles second = small_step(rig, s.measured_angles_rad(), 0.05);
+  auto again = s.move_joints(second);
+  ASSERT_TRUE(again) << again.error().message;
+  const JointAngles reached =
+      w.server->with_rig([](sim::SimRig& r) { return r.model().joint_angles_rad(); });
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(reached[i], second[i], s.deadband_rad(i) + 1e-6) << "joint " << i + 1;
+  }
+}
+
+// --- (d) measured speeds: a real overspeed against timing jitter -------------
+
+/// Servos on a simulated clock shared with the session: each stands at its
+/// last command (ideal), read back as whole units. `jitter_s`: every reply
+/// takes a random time in [0, jitter_s] (seeded), after the servos sampled
+/// their position, as over a USB serial port. `ahead`: joint 1 runs ahead
+/// of its command, `ahead` times as far from the start as commanded (up
+/// to the target): it really moves faster than commanded.
+class SpeedBus final : public ServoBus {
+ public:
+  SpeedBus(sim::SimClock& clock, const Units& start) : clock_(clock), start_(start), pos_(start) {}
+  bool activate(const Units& hold) noexcept override {
+    active_ = true;
+    pos_ = hold;
+    return true;
+  }
+  void deactivate() noexcept override { active_ = false; }
+  bool write_targets(const Units& units) noexcept override {
+    if (!active_) {
+      return false;
+    }
+    pos_ = units;
+    return true;
+  }
+  [[nodiscard]] std::optional<Units> read_positions() noexcept override {
+    Units u = pos_;
+    if (ahead > 1.0) {
+      const double span = target[0] - start_[0];
+      const double f = span == 0.0 ? 1.0 : std::min(1.0, ahead * (u[0] - start_[0]) / span);
+      u[0] = start_[0] + f * span;
+    }
+    for (double& v : u) {
+      v = std::round(v);
+    }
+    if (jitter_s > 0.0) {
+      (void)clock_.advance(std::uniform_real_distribution<double>(0.0, jitter_s)(rng_));
+    }
+    return u;
+  }
+  [[nodiscard]] bool has_position_feedback() const noexcept override { return true; }
+  [[nodiscard]] DeviceState state() const noexcept override {
+    return active_ ? DeviceState::active : DeviceState::inactive;
+  }
+  [[nodiscard]] DeviceFault fault() const noexcept override { return DeviceFault::none; }
+
+  double jitter_s = 0.0;
+  double ahead = 1.0;
+  Units target{};
+
+ private:
+  sim::SimClock& clock_;
+  Units start_;
+  Units pos_;
+  bool active_ = false;
+  std::mt19937_64 rng_{7};
+};
+
+struct SpeedCase {
+  const char* name;
+  double jitter_s;
+  double ahead;
+};
+
+class MeasuredSpeed : public ::testing::TestWithParam<SpeedCase> {};
+
+TEST_P(MeasuredSpeed, OnlyARealOverspeedIsAFault) {
+  const SpeedCase c = GetParam();
+  const RigDescription rig = load_rig("rigs/gimbal_yxy_dynamixel.toml");
+  sim::SimClock clock;
+  const JointAngles from{0.0, 0.0, 0.0};
+  JointAngles to = from;
+  to[0] = std::clamp(1.2, rig.joints[0].min_rad, rig.joints[0].max_rad);
+  auto bus = std::make_unique<SpeedBus>(clock, units_of(rig, from));
+  bus->jitter_s = c.jitter_s;
+  bus->ahead = c.ahead;
+  bus->target = units_of(rig, to);
+  swingspin::rig::HardwareParts parts;
+  parts.bus = std::move(bus);
+  parts.description = "speed bus";
+  parts.clock = &clock;
+  swingspin::rig::SessionOptions so;
+  so.settle_timeout_s = 0.3;
+  auto made = swingspin::rig::RigSession::open_hardware(rig, so, std::move(parts));
+  ASSERT_TRUE(made) << made.error().message;
+  auto m = (*made)->move_joints(to);
+  ASSERT_TRUE(m) << m.error().message;
+  const double limit = rig.joints[0].max_speed_rad_s;
+  // The plan kept the limit: what was commanded is not the question.
+  ASSERT_LE(m->commanded_peak_speed_rad_s[0], limit);
+  ASSERT_GT(m->commanded_peak_speed_rad_s[0], 0.5 * limit);
+  if (c.ahead > 1.0) {
+    EXPECT_GT(m->proven_speed_rad_s[0], limit);
+    EXPECT_THAT(m->overspeed, AllOf(HasSubstr("overspeed fault"), HasSubstr("joint 1"),
+                                    HasSubstr("max_speed_deg_s")));
+  } else {
+    // Jitter and whole units alone never prove more than was commanded.
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_LE(m->proven_speed_rad_s[i], m->commanded_peak_speed_rad_s[i] * (1.0 + 1e-9))
+          << "joint " << i + 1;
+    }
+    EXPECT_EQ(m->overspeed, "");
+    if (c.jitter_s > 0.0) {
+      // The control: over the replies' arrival times alone, the jitter
+      // makes the same motion look faster than it was commanded.
+      EXPECT_GT(m->peak_speed_rad_s[0], m->commanded_peak_speed_rad_s[0]);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Buses, MeasuredSpeed,
+                         ::testing::Values(SpeedCase{"Ideal", 0.0, 1.0},
+                                           SpeedCase{"Jitter15ms", 0.015, 1.0},
+                                           SpeedCase{"RunsAhead", 0.0, 2.0},
+                                           SpeedCase{"RunsAheadWithJitter", 0.015, 2.0}),
+                         [](const ::testing::TestParamInfo<SpeedCase>& p) {
                            return std::string(p.param.name);
                          });
 

@@ -40,6 +40,9 @@ struct HardwareParts {
   /// optional: servo power, off on stop and fault, on again by recover()
   std::unique_ptr<DigitalOutput> power;
   std::string description;  ///< for the user: "Maestro on /dev/ttyACM0"
+  /// optional: the session's clock instead of the system clock (a test's
+  /// simulated time, shared with a fake bus); must outlive the session
+  Clock* clock = nullptr;
 };
 
 struct SessionOptions {
@@ -54,6 +57,13 @@ struct SessionOptions {
   /// a Dynamixel answers nothing meanwhile). An assumed figure, not a
   /// datasheet value: set it to the servos' own boot time.
   double power_on_settle_s = 0.5;
+  /// Hardware (`drive --resume`): a servo bus that opens with a latched
+  /// fault or a lost link (the stop of an earlier run, or of the device
+  /// itself) is acknowledged at open: recovered through its lifecycle face
+  /// (ServoBus::recover: clear_fault, or reconnect), then read, and the
+  /// controller starts from the pose measured then. Without it such a bus
+  /// refuses the session (invalid_state, naming the fault), nothing moved.
+  bool acknowledge_latched = false;
   sim::SimConfig sim;
 };
 
@@ -68,12 +78,25 @@ struct MoveResult {
   Rotation reached = Rotation::identity();  ///< measured on the rig after settling
   double error_rad = 0.0;
   double plan_duration_s = 0.0;
-  double time_taken_s = 0.0;       ///< rig time from start to settled
-  SwingSpin swing_spin;            ///< of the planned rotation, relative to the long axis
-  JointAngles peak_speed_rad_s{};  ///< measured on the rig
+  double time_taken_s = 0.0;  ///< rig time from start to settled
+  SwingSpin swing_spin;       ///< of the planned rotation, relative to the long axis
+  /// Measured on the rig: position differences over the time between the
+  /// readings (the middle of each reading's bracket, below).
+  JointAngles peak_speed_rad_s{};
   /// The plan's own peak speeds (what was commanded), beside the measured
   /// ones: over a port, measured speeds include the servos' own response.
   JointAngles commanded_peak_speed_rad_s{};
+  /// The least speed the readings prove, per joint: each reading is
+  /// bracketed by the clock just before the request and just after the
+  /// reply (the device sampled its position in between; in process the
+  /// simulated clock is the device's own, exact), so between two readings
+  /// a joint moved at least (|difference| - one position unit) over (the
+  /// later reply - the earlier request). Timing jitter and the position's
+  /// resolution cannot raise it; only motion can. 0 without feedback.
+  JointAngles proven_speed_rad_s{};
+  /// Set when a joint's proven speed exceeds its limit (max_speed_deg_s):
+  /// a real overspeed, a fault, in plain words. Empty otherwise.
+  std::string overspeed;
   JointAngles final_angles_rad{};
 };
 
@@ -195,6 +218,12 @@ class RigSession {
   /// controller restarts from the position measured with the power on
   /// (the bus re-activated holding it). Setup-time (between moves).
   Status recover();
+  /// What opening acknowledged (SessionOptions::acknowledge_latched), in
+  /// plain words ("the Dynamixel bus on PORT had latched a fault
+  /// (device_error): ..."); empty when nothing was latched.
+  [[nodiscard]] const std::string& acknowledged_at_open() const noexcept {
+    return acknowledged_at_open_;
+  }
   /// What the real-time set-up did (only tried when pacing to the wall
   /// clock; a simulated clock needs no priority).
   [[nodiscard]] const std::string& realtime_report() const noexcept { return realtime_.report; }
@@ -214,6 +243,9 @@ class RigSession {
   bool may_power() noexcept;
   void set_power(bool on) noexcept;
   Status start_controller(const JointAngles& start_rad);
+  /// At open: a bus in Fault or Reconnecting refuses the session, or is
+  /// recovered with SessionOptions::acknowledge_latched.
+  Status acknowledge_latched_at_open();
   /// Loads `plan` (kept in plan_: the controller holds a pointer to it).
   Status load(Plan plan);
   Result<MoveResult> execute(const Rotation& target,
@@ -221,6 +253,8 @@ class RigSession {
   Result<MoveResult> move_to_timed(const Rotation& target, PlanMode mode,
                                    const std::function<void(const MoveProgress&)>& progress);
   void run_ticks(std::size_t n);
+  /// MoveResult::overspeed for these proven speeds.
+  [[nodiscard]] std::string overspeed_text(const JointAngles& proven_rad_s) const;
 
   RigDescription rig_;
   SessionOptions options_;
@@ -239,6 +273,7 @@ class RigSession {
   /// The tick (or a failed start) switched the servo power off and it has
   /// not been switched on since: the bus must be re-activated after power.
   bool power_cut_ = false;
+  std::string acknowledged_at_open_;
   drivers::RealtimeSetup realtime_;
 };
 
