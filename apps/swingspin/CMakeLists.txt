@@ -17,6 +17,7 @@ add_library(swingspin_cli STATIC
   devices_cmd.cpp
   drive_cmd.cpp
   jog_cmd.cpp
+  jog_input.cpp
   jog_keys.cpp
   mirror_cmd.cpp
   mqtt_options.cpp
