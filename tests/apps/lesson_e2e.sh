@@ -21,53 +21,22 @@
 # files and exit statuses, never on a fixed sleep (the polls have deadlines
 # for failures only).
 set -uo pipefail
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-prog=lesson_e2e
 if (($# != 2)); then
   printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
   exit 2
 fi
 bin=$1
 repo=$2
-command -v jq > /dev/null || {
-  printf '%s: jq is needed (apt-get install jq)\n' "$prog" >&2
-  exit 1
-}
-
-tmp=$(mktemp -d)
+e2e_begin lesson_e2e jq
 sim_pid=
-cleanup() {
+e2e_cleanup() {
   if [[ -n $sim_pid ]]; then
     kill -INT "$sim_pid" 2> /dev/null
     wait "$sim_pid" 2> /dev/null
   fi
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-
-passed=0
-failed=0
-pass() {
-  passed=$((passed + 1))
-  printf 'ok   %s\n' "$1"
-}
-fail() {
-  failed=$((failed + 1))
-  printf 'FAIL %s\n' "$1"
-  if [[ -n ${2-} && -r $2 ]]; then sed 's/^/    /' "$2" | head -8; fi
-}
-# near A B TOL: |A - B| <= TOL
-near() {
-  awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }'
-}
-wait_until() {
-  local secs=$1 i
-  shift
-  for ((i = 0; i < secs * 20; ++i)); do
-    "$@" && return 0
-    sleep 0.05
-  done
-  return 1
 }
 
 # --- a lesson is checked whole ---------------------------------------------------
@@ -309,5 +278,4 @@ else
   fail "swingspin sim did not make its links" "$tmp/sim_resume.out"
 fi
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end

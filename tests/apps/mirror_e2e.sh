@@ -12,51 +12,16 @@
 # Prints one line per check, then "mirror_e2e: N passed, M failed". Exits 0
 # when every check passed, 1 otherwise, 2 when called wrongly. Needs jq.
 set -uo pipefail
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-prog=mirror_e2e
 if (($# != 2)); then
   printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
   exit 2
 fi
 bin=$1
 repo=$2
-if ! command -v jq > /dev/null; then
-  printf '%s: jq is needed to read the JSON lines (apt-get install jq)\n' "$prog" >&2
-  exit 1
-fi
-tmp=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2> /dev/null; done
-  wait 2> /dev/null
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-
-passed=0
-failed=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    printf 'ok   %s\n' "$name"
-  else
-    failed=$((failed + 1))
-    printf 'FAIL %s\n' "$name"
-  fi
-}
-# wait_until SECONDS COMMAND...: until the command succeeds (a state, not a
-# fixed wait: SECONDS only bounds a hang).
-wait_until() {
-  local secs=$1 i
-  shift
-  for ((i = 0; i < secs * 20; ++i)); do
-    "$@" && return 0
-    sleep 0.05
-  done
-  return 1
-}
+e2e_begin mirror_e2e jq
 
 rig_maestro=$repo/rigs/gimbal_yxy_maestro.toml
 
@@ -100,5 +65,4 @@ else
   check "the simulated devices printed the mirror command" false
 fi
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end

@@ -12,34 +12,16 @@
 # failed"; exits 0 when every check passed. Needs jq. Everything runs on the
 # simulated clock: nothing waits for time to pass.
 set -uo pipefail
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-prog=playback_e2e
 if (($# != 2)); then
   printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
   exit 2
 fi
 bin=$1
 repo=$2
-if ! command -v jq > /dev/null; then
-  printf '%s: jq is needed to read the JSON lines (apt-get install jq)\n' "$prog" >&2
-  exit 1
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-
-passed=0
-failed=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    printf 'ok   %s\n' "$name"
-  else
-    failed=$((failed + 1))
-    printf 'FAIL %s\n' "$name"
-  fi
-}
+e2e_begin playback_e2e jq
 
 rig=$repo/rigs/gimbal_yxy.toml
 rec=$tmp/circ.csv
@@ -105,5 +87,4 @@ check "a missing recording fails (1), naming it" \
 "$bin" drive --rig "$rig" --recording "$rec" --isb 0 30 0 > /dev/null 2>&1
 check "--recording with a target is a usage error (2)" test $? -eq 2
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end

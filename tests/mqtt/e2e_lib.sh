@@ -5,58 +5,24 @@
 #
 #   source e2e_lib.sh; e2e_start NAME; start_broker; ...; e2e_end
 #
+# It builds on tests/support/e2e.sh (check, wait_until, stop, e2e_end, the
+# clean-up of $tmp and of the processes in pids).
+#
 # After start_broker: $port, $url, $tmp/NAME.cred for each user made by
 # add_user NAME PASSWORD ACL-LINES (before start_broker).
 
+# shellcheck source=../support/e2e.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
+
 e2e_start() {
-  prog=$1
-  for tool in mosquitto mosquitto_sub mosquitto_passwd jq python3; do
-    command -v "$tool" > /dev/null || {
-      printf '%s: %s is needed (tools/setup installs mosquitto, mosquitto-clients, jq)\n' \
-        "$prog" "$tool" >&2
-      exit 1
-    }
-  done
-  tmp=$(mktemp -d)
+  e2e_begin "$1" mosquitto mosquitto_sub mosquitto_passwd jq python3
   # Started as root, mosquitto drops to its own user, which must read its files.
   chmod 755 "$tmp"
-  pids=()
-  passed=0
-  failed=0
   : > "$tmp/acl"
-  trap e2e_cleanup EXIT
-  trap 'exit 1' TERM INT
-}
-
-e2e_cleanup() {
-  for p in "${pids[@]}"; do
-    kill -KILL "$p" 2> /dev/null
-    wait "$p" 2> /dev/null
-  done
-  [[ -n ${E2E_KEEP:-} ]] || rm -rf "$tmp"
-}
-
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    printf 'ok   %s\n' "$name"
-  else
-    failed=$((failed + 1))
-    printf 'FAIL %s\n' "$name"
-  fi
 }
 
 # until CMD holds, at most 60 s of wall time (a hang guard, not a wait).
-until_true() {
-  local start=$SECONDS
-  while ((SECONDS - start < 60)); do
-    "$@" && return 0
-    sleep 0.005
-  done
-  return 1
-}
+until_true() { wait_until 60 "$@"; }
 
 # add_user NAME PASSWORD 'topic readwrite swingspin/NAME/#'...
 add_user() {
@@ -111,8 +77,3 @@ subscribe() {
 }
 # Lines of messages (not the -d debug lines) on TOPIC in NAME.out.
 messages() { grep "^$2 " "$tmp/$1.out" | cut -d' ' -f2-; }
-
-e2e_end() {
-  printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-  ((failed == 0))
-}

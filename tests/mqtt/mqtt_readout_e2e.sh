@@ -14,94 +14,22 @@
 # on sleeps; every wait has a 60 s hang guard.
 set -uo pipefail
 
-prog=mqtt_readout_e2e
 (($# == 1)) || {
   printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
   exit 2
 }
 bin=$1
-for tool in mosquitto mosquitto_sub mosquitto_passwd jq python3; do
-  command -v "$tool" > /dev/null || {
-    printf '%s: %s is needed (tools/setup installs mosquitto, mosquitto-clients, jq)\n' \
-      "$prog" "$tool" >&2
-    exit 1
-  }
-done
-
-tmp=$(mktemp -d)
-# Started as root, mosquitto drops to its own user, which must read its files.
-chmod 755 "$tmp"
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do
-    kill -KILL "$p" 2> /dev/null
-    wait "$p" 2> /dev/null
-  done
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-trap 'exit 1' TERM INT
-
-passed=0
-failed=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-    printf 'ok   %s\n' "$name"
-  else
-    failed=$((failed + 1))
-    printf 'FAIL %s\n' "$name"
-  fi
-}
-# until CMD holds, at most 60 s.
-until_true() {
-  local i
-  for ((i = 0; i < 12000; ++i)); do
-    "$@" && return 0
-    sleep 0.005
-  done
-  return 1
-}
-
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-mosquitto_passwd -b -c "$tmp/passwords" lab1 secret1
-mosquitto_passwd -b "$tmp/passwords" viewer viewpw
-printf 'user lab1\ntopic readwrite swingspin/lab1/#\nuser viewer\ntopic read swingspin/#\n' > "$tmp/acl"
-cat > "$tmp/mosquitto.conf" << CONF
-listener $port 127.0.0.1
-allow_anonymous false
-password_file $tmp/passwords
-acl_file $tmp/acl
-persistence false
-CONF
-mosquitto -c "$tmp/mosquitto.conf" > "$tmp/broker.log" 2>&1 &
-pids+=($!)
-accepts() { (exec 3<> "/dev/tcp/127.0.0.1/$port") 2> /dev/null; }
-until_true accepts || {
-  printf '%s: the broker did not start:\n' "$prog" >&2
-  cat "$tmp/broker.log" >&2
-  exit 1
-}
-url=mqtt://127.0.0.1:$port
-printf 'lab1\nsecret1\n' > "$tmp/lab1.cred"
+# shellcheck source=tests/mqtt/e2e_lib.sh
+source "$(dirname "${BASH_SOURCE[0]}")/e2e_lib.sh"
+e2e_start mqtt_readout_e2e
+add_user lab1 secret1 'topic readwrite swingspin/lab1/#'
+add_user viewer viewpw 'topic read swingspin/#'
+start_broker
 printf 'lab1\nwrong\n' > "$tmp/wrong.cred"
-
-# subscribe NAME TOPIC: mosquitto_sub in the background, -v lines in
-# $tmp/NAME.out; returns once the broker acknowledged the subscription.
-subscribe() {
-  stdbuf -oL mosquitto_sub -h 127.0.0.1 -p "$port" -u viewer -P viewpw -V 5 -q 1 -t "$2" -v -d \
-    > "$tmp/$1.out" 2>&1 &
-  pids+=($!)
-  until_true grep -q 'received SUBACK' "$tmp/$1.out"
-}
-# Lines of messages (not the -d debug lines) on TOPIC in NAME.out.
-messages() { grep "^$2 " "$tmp/$1.out" | cut -d' ' -f2-; }
 count_at_least() { (($(messages "$1" "$2" | wc -l) >= $3)); }
 
 # --- samples: the same as the --json lines -----------------------------------------
-subscribe samples swingspin/lab1/sample
+subscribe samples viewer swingspin/lab1/sample
 "$bin" readout --json --duration 1.5 --mqtt "$url" --station lab1 \
   --mqtt-credentials "$tmp/lab1.cred" > "$tmp/lines.json" 2> "$tmp/readout.err"
 status=$?
@@ -120,7 +48,7 @@ check "each published sample carries a UTC time" \
            | grep -q . && exit 1 || exit 0"
 
 # --- status retained, and the last will on SIGKILL -------------------------------
-subscribe status swingspin/lab1/status
+subscribe status viewer swingspin/lab1/status
 "$bin" readout --json --mqtt "$url" --station lab1 --mqtt-credentials "$tmp/lab1.cred" \
   > "$tmp/station.json" 2> "$tmp/running.err" &
 station_pid=$!
@@ -199,5 +127,4 @@ check "a bad URL names the option" grep -q -- "--mqtt tcp://" "$tmp/url.err"
 status=$?
 check "--mqtt without --station is a usage error" test "$status" -eq 2
 
-printf '%s: %d passed, %d failed\n' "$prog" "$passed" "$failed"
-((failed == 0))
+e2e_end
