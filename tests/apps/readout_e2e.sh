@@ -13,12 +13,7 @@ set -uo pipefail
 # shellcheck source=../support/e2e.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-if (($# != 2)); then
-  printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
-  exit 2
-fi
-bin=$1
-repo=$2
+e2e_bin_repo "$@"
 if [[ ! -x $bin ]]; then
   printf 'readout_e2e: %s is not an executable file\n' "$bin" >&2
   exit 1

@@ -1,6 +1,7 @@
 # What the end-to-end scripts share (sourced, not run):
 #
 #   source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
+#   e2e_bin_repo "$@"          # the usual two arguments (else usage, exit 2): $bin, $repo
 #   e2e_begin NAME [TOOL...]   # NAME for the summary; each TOOL must be on PATH
 #   ...checks...
 #   e2e_end                    # "NAME: N passed, M failed"; exits 0 when none failed
@@ -20,6 +21,15 @@
 #       contents, a port that answers), SECONDS only bounds a hang
 #   stop PID                   SIGTERM, up to 5 s to go, then SIGKILL
 #   near A B TOLERANCE         |A - B| <= TOLERANCE (decimal numbers)
+
+e2e_bin_repo() {
+  if (($# != 2)); then
+    printf 'usage: bash %s /path/to/swingspin /path/to/repo\n' "$0" >&2
+    exit 2
+  fi
+  bin=$1
+  repo=$2
+}
 
 e2e_begin() {
   prog=$1
