@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "reach_detail.hpp"
 #include "swingspin/core/angles.hpp"
 #include "swingspin/core/frame_solve.hpp"
 
@@ -641,7 +642,11 @@ std::optional<JointAngles> exact_sample(const RigDescription& rig, const Orienta
   constexpr int kMaxIterations = 40;
   constexpr double kProgressTolerance_rad = 1e-12;
   for (int it = 0; it < kMaxIterations; ++it) {
-    auto j = solve_ik_within_limits(rig, phase.at(s), near);
+    // Without the nearest-reachable search of solve_ik_within_limits: a
+    // sample that fails here keeps the chord (the caller), and that search
+    // cost about 1 ms a failing sample (fuzz.planner_controller found a
+    // 10 s plan at 1 kHz along the limits that took 10 s to plan).
+    const std::optional<JointAngles> j = reach_detail::fit_within_limits(rig, phase.at(s), near);
     if (!j) {
       return std::nullopt;
     }

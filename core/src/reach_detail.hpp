@@ -84,6 +84,41 @@ inline Candidate best_in_family(const RigDescription& rig, const SingularFamily&
   return best;
 }
 
+/// The IK solution within the limits nearest `current` (the singular
+/// family's best member at a singular pose), or nullopt when none fits.
+/// Unlike solve_ik_within_limits it never searches the nearest reachable
+/// pose (a search of about 1 ms, there only to word a refusal), so a caller
+/// that has a fallback of its own (the planner's exact samples) stays cheap.
+inline std::optional<JointAngles> fit_within_limits(const RigDescription& rig,
+                                                    const Rotation& q_thorax_humerus,
+                                                    const JointAngles& current) {
+  const IkSolutions ik = inverse_kinematics(mechanism_of(rig), q_thorax_humerus);
+  Candidate best;
+  if (ik.singular) {
+    best = best_in_family(rig, *ik.singular, current);
+  }
+  for (std::size_t k = 0; k < ik.count; ++k) {
+    JointAngles a{};
+    bool ok = true;
+    for (std::size_t i = 0; i < 3 && ok; ++i) {
+      const JointSpec& j = rig.joints[i];
+      const std::optional<double> t =
+          fit_to_limits(ik.solutions[k][i], j.min_rad, j.max_rad, current[i]);
+      ok = t.has_value();
+      if (ok) {
+        a[i] = *t;
+      }
+    }
+    if (ok && cost(a, current) < best.cost) {
+      best = {a, cost(a, current)};
+    }
+  }
+  if (best.cost < kInf) {
+    return best.angles;
+  }
+  return std::nullopt;
+}
+
 /// Projected coordinate descent from `a` (within the limits) towards the
 /// orientation nearest `target`, with a step halving from `step0_rad`,
 /// bounded to `budget` passes; `a` is updated, the distance returned.
