@@ -125,10 +125,6 @@ std::string speeds_text(const RigDescription& rig, const JointAngles& speed_rad_
   return t + " deg/s";
 }
 
-nlohmann::json deg3(const JointAngles& a) {
-  return nlohmann::json::array({rad_to_deg(a[0]), rad_to_deg(a[1]), rad_to_deg(a[2])});
-}
-
 /// --check: what each planned move would do, nothing moved.
 void print_check(const DriveOptions& o, const RigDescription& rig, const Rotation& start,
                  const std::vector<rig::PlannedMove>& moves) {
@@ -144,10 +140,11 @@ void print_check(const DriveOptions& o, const RigDescription& rig, const Rotatio
       j["where"] = pm.move.where;
       j["mode"] = std::string(to_string(pm.move.mode));
       j["duration_s"] = f.duration_s;
-      j["peak_speed_deg_s"] = deg3(f.peak_speed_rad_s);
-      j["max_speed_deg_s"] = deg3({rig.joints[0].max_speed_rad_s, rig.joints[1].max_speed_rad_s,
-                                   rig.joints[2].max_speed_rad_s});
-      j["joint_travel_deg"] = deg3(f.travel_rad);
+      j["peak_speed_deg_s"] = joint_degrees_json(f.peak_speed_rad_s);
+      j["max_speed_deg_s"] =
+          joint_degrees_json({rig.joints[0].max_speed_rad_s, rig.joints[1].max_speed_rad_s,
+                              rig.joints[2].max_speed_rad_s});
+      j["joint_travel_deg"] = joint_degrees_json(f.travel_rad);
       j["turn_deg"] = rad_to_deg(f.turn_rad);
       j["reconfigurations"] = f.reconfigurations;
       j["singular_passes"] = f.singular_passes;
@@ -407,8 +404,8 @@ int run_drive(const DriveOptions& options) {
       report.time_s = m->time_taken_s;
       report.peak_speed_rad_s = m->peak_speed_rad_s;
       nlohmann::json j = json::move_report_json("move", report);
-      j["commanded_peak_speed_deg_s"] = deg3(m->commanded_peak_speed_rad_s);
-      j["proven_speed_deg_s"] = deg3(m->proven_speed_rad_s);
+      j["commanded_peak_speed_deg_s"] = joint_degrees_json(m->commanded_peak_speed_rad_s);
+      j["proven_speed_deg_s"] = joint_degrees_json(m->proven_speed_rad_s);
       std::cout << j.dump() << '\n' << std::flush;
     } else {
       std::printf("  planned: swing %.1f deg, then spin %.1f deg\n",
@@ -433,24 +430,13 @@ int run_drive(const DriveOptions& options) {
     summary["moves"] = planned->size();
     summary["worst_error_deg"] = rad_to_deg(worst_error);
     summary["time_s"] = s.time_s();
-    summary["peak_speed_deg_s"] = deg3(peak);
-    summary["commanded_peak_speed_deg_s"] = deg3(peak_commanded);
-    summary["overruns"] = st.overruns;
-    summary["loop"] = loop_stats_json(st, s.paced());
+    add_motion_summary_json(summary, peak, peak_commanded, st, s.paced());
     std::cout << summary.dump() << '\n';
   } else {
     std::printf("\nSummary: %zu move%s, worst orientation error %.3f deg, %.2f s of rig time\n",
                 planned->size(), planned->size() == 1 ? "" : "s", rad_to_deg(worst_error),
                 s.time_s());
-    for (std::size_t i = 0; i < 3; ++i) {
-      std::printf("  joint %zu %-20s peak %6.1f deg/s commanded, %6.1f %s (limit %.0f)\n", i + 1,
-                  rig->joints[i].name.c_str(), rad_to_deg(peak_commanded[i]), rad_to_deg(peak[i]),
-                  s.measures_position() ? "measured" : "shown",
-                  rad_to_deg(rig->joints[i].max_speed_rad_s));
-    }
-    std::printf(
-        "  loop: %llu ticks, %llu overruns; %s\n", static_cast<unsigned long long>(st.ticks),
-        static_cast<unsigned long long>(st.overruns), loop_stats_text(st, s.paced()).c_str());
+    print_motion_summary(*rig, peak, peak_commanded, s.measures_position(), st, s.paced());
   }
   return 0;
 }

@@ -36,10 +36,6 @@ int fail(const DriveOptions& o, int status, const std::string& message,
   return status;
 }
 
-nlohmann::json deg3(const JointAngles& a) {
-  return nlohmann::json::array({rad_to_deg(a[0]), rad_to_deg(a[1]), rad_to_deg(a[2])});
-}
-
 /// What the playback will do: the plan's facts, its slowed and clamped
 /// spans.
 void print_facts(const DriveOptions& o, const RigDescription& rig, const rig::PlaybackPlan& pp,
@@ -55,12 +51,14 @@ void print_facts(const DriveOptions& o, const RigDescription& rig, const rig::Pl
     j["recorded_s"] = pp.recorded_s;
     j["approach_s"] = approach_s;
     j["playback_s"] = playback_s;
-    j["peak_speed_deg_s"] = deg3(pp.playback.peak_speed_rad_s());
-    j["peak_accel_deg_s2"] = deg3(pp.playback.peak_accel_rad_s2());
-    j["max_speed_deg_s"] = deg3({rig.joints[0].max_speed_rad_s, rig.joints[1].max_speed_rad_s,
-                                 rig.joints[2].max_speed_rad_s});
-    j["max_accel_deg_s2"] = deg3({rig.joints[0].max_accel_rad_s2, rig.joints[1].max_accel_rad_s2,
-                                  rig.joints[2].max_accel_rad_s2});
+    j["peak_speed_deg_s"] = joint_degrees_json(pp.playback.peak_speed_rad_s());
+    j["peak_accel_deg_s2"] = joint_degrees_json(pp.playback.peak_accel_rad_s2());
+    j["max_speed_deg_s"] =
+        joint_degrees_json({rig.joints[0].max_speed_rad_s, rig.joints[1].max_speed_rad_s,
+                            rig.joints[2].max_speed_rad_s});
+    j["max_accel_deg_s2"] =
+        joint_degrees_json({rig.joints[0].max_accel_rad_s2, rig.joints[1].max_accel_rad_s2,
+                            rig.joints[2].max_accel_rad_s2});
     nlohmann::json slowed = nlohmann::json::array();
     for (const rig::SlowedSpan& s : pp.slowed) {
       slowed.push_back({{"from_s", s.from_s},
@@ -203,25 +201,15 @@ int run_playback(const DriveOptions& options) {
     j["time_s"] = s.time_s();
     j["end"] = json::pose_json(played->reached);
     j["error_deg"] = rad_to_deg(played->error_rad);
-    j["peak_speed_deg_s"] = deg3(played->peak_speed_rad_s);
-    j["commanded_peak_speed_deg_s"] = deg3(played->commanded_peak_speed_rad_s);
-    j["overruns"] = st.overruns;
-    j["loop"] = loop_stats_json(st, s.paced());
+    add_motion_summary_json(j, played->peak_speed_rad_s, played->commanded_peak_speed_rad_s, st,
+                            s.paced());
     std::cout << j.dump() << '\n';
   } else {
     std::printf("\nSummary: played in %.2f s of rig time; at the end %s ISB %s, error %.3f deg\n",
                 played->time_taken_s, s.measures_position() ? "reached" : "commanded",
                 isb_columns(played->reached).c_str(), rad_to_deg(played->error_rad));
-    for (std::size_t i = 0; i < 3; ++i) {
-      std::printf("  joint %zu %-20s peak %6.1f deg/s commanded, %6.1f %s (limit %.0f)\n", i + 1,
-                  rig->joints[i].name.c_str(), rad_to_deg(played->commanded_peak_speed_rad_s[i]),
-                  rad_to_deg(played->peak_speed_rad_s[i]),
-                  s.measures_position() ? "measured" : "shown",
-                  rad_to_deg(rig->joints[i].max_speed_rad_s));
-    }
-    std::printf(
-        "  loop: %llu ticks, %llu overruns; %s\n", static_cast<unsigned long long>(st.ticks),
-        static_cast<unsigned long long>(st.overruns), loop_stats_text(st, s.paced()).c_str());
+    print_motion_summary(*rig, played->peak_speed_rad_s, played->commanded_peak_speed_rad_s,
+                         s.measures_position(), st, s.paced());
   }
   return 0;
 }

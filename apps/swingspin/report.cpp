@@ -1,5 +1,6 @@
 #include "report.hpp"
 
+#include <cstdio>
 #include <iostream>
 
 #include "swingspin/core/angles.hpp"
@@ -52,6 +53,33 @@ std::string loop_stats_text(const drivers::LoopStats& stats, bool paced) {
                         1e6 * stats.wake_latency_max_s);
   }
   return text;
+}
+
+nlohmann::json joint_degrees_json(const JointAngles& a_rad) {
+  return nlohmann::json::array({rad_to_deg(a_rad[0]), rad_to_deg(a_rad[1]), rad_to_deg(a_rad[2])});
+}
+
+void add_motion_summary_json(nlohmann::json& summary, const JointAngles& peak_rad_s,
+                             const JointAngles& commanded_peak_rad_s,
+                             const drivers::LoopStats& stats, bool paced) {
+  summary["peak_speed_deg_s"] = joint_degrees_json(peak_rad_s);
+  summary["commanded_peak_speed_deg_s"] = joint_degrees_json(commanded_peak_rad_s);
+  summary["overruns"] = stats.overruns;
+  summary["loop"] = loop_stats_json(stats, paced);
+}
+
+void print_motion_summary(const RigDescription& rig, const JointAngles& peak_rad_s,
+                          const JointAngles& commanded_peak_rad_s, bool measured,
+                          const drivers::LoopStats& stats, bool paced) {
+  for (std::size_t i = 0; i < 3; ++i) {
+    std::printf("  joint %zu %-20s peak %6.1f deg/s commanded, %6.1f %s (limit %.0f)\n", i + 1,
+                rig.joints[i].name.c_str(), rad_to_deg(commanded_peak_rad_s[i]),
+                rad_to_deg(peak_rad_s[i]), measured ? "measured" : "shown",
+                rad_to_deg(rig.joints[i].max_speed_rad_s));
+  }
+  std::printf(
+      "  loop: %llu ticks, %llu overruns; %s\n", static_cast<unsigned long long>(stats.ticks),
+      static_cast<unsigned long long>(stats.overruns), loop_stats_text(stats, paced).c_str());
 }
 
 int report_error(const char* command, bool json, int exit_status, const std::string& message,
