@@ -23,6 +23,7 @@
 #include "swingspin/rig/session.hpp"
 #include "swingspin/rig/text.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
+#include "swingspin/web/publisher.hpp"
 
 namespace swingspin::app {
 namespace {
@@ -99,6 +100,18 @@ std::string line(const MirrorReport& r) {
       err.c_str(), lag.c_str(), state_text(s).c_str());
 }
 
+/// --web: the view gets the report's JSON (the same object as --json, from
+/// the loop's view callback between ticks, 30 times a second of rig time),
+/// paced by the publisher, which never waits for a page.
+void attach_web_view(const web::WebView* view, web::WebPublisher& publisher,
+                     rig::MirrorLoopConfig& config) {
+  if (view == nullptr) {
+    return;
+  }
+  std::fprintf(stderr, "swingspin mirror: the browser view is at %s\n", view->url().c_str());
+  config.on_view = [&publisher](const MirrorReport& r) { publisher.offer(rig::mirror_json(r)); };
+}
+
 }  // namespace
 
 CLI::App* add_mirror_command(CLI::App& app, MirrorCmdOptions& o) {
@@ -140,13 +153,15 @@ CLI::App* add_mirror_command(CLI::App& app, MirrorCmdOptions& o) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
   add_mqtt_options(sub, o.mqtt, MqttRole::publish_or_read);
+  add_web_options(sub, o.web);
   sub->footer(
       "--hardware takes both the sensor and the servos from the rig file's [devices]; --port, "
       "--hid or --bridge choose the student's sensor, --servo-port the model's servos. Angles "
       "ISB degrees (plane elevation axial), swing/spin of the long axis from hanging. Out of "
       "reach the model goes to the nearest reachable pose (CLAMPED, with the distance); a stale "
       "or lost sensor holds it; after a gap longer than --long-gap-s it waits for Enter. "
-      "Ctrl-C stops it as `drive` does. See docs/MIRROR.md.");
+      "Ctrl-C stops it as `drive` does. --web serves the browser view: both arms (the student's "
+      "as a ghost) and the tracking error. See docs/MIRROR.md.");
   return sub;
 }
 
@@ -175,6 +190,12 @@ int run_mirror(const MirrorCmdOptions& options) {
     }
     calibration = std::move(c).value();
   }
+  // The browser view before any device: a port in use fails first.
+  auto view = start_web_view(options.web);
+  if (!view) {
+    return fail(view.error().message, 1);
+  }
+  web::WebPublisher publisher(view->get());
   // The student's sensor first: a sensor that fails moves nothing.
   auto source = open_sample_source(*rig, options.source, resolved->options, options.mqtt);
   if (!source) {
@@ -247,6 +268,7 @@ int run_mirror(const MirrorCmdOptions& options) {
       return recorder->write(record_row(sample, a, s));
     };
   }
+  attach_web_view(view->get(), publisher, config);
   Status record_status;
   auto report = [&](const MirrorReport& r) {
     station.mirror_report(r);
@@ -260,6 +282,7 @@ int run_mirror(const MirrorCmdOptions& options) {
     return std::fflush(stdout) == 0;
   };
   auto result = rig::run_mirror_loop(s, mirror, src, setup.pipeline, config, report);
+  publisher.flush();
   if (tty) {
     std::printf("\n");
   }

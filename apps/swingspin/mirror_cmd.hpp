@@ -6,8 +6,8 @@
 // `drive` drives them (the simulated rig in process by default,
 // --servo-port for a servo controller on a serial port, --hardware for the
 // rig file's [devices]); or with --mqtt URL --from STATION another
-// station's sensor over a broker (docs/MQTT.md). docs/MIRROR.md is the
-// user's description.
+// station's sensor over a broker (docs/MQTT.md); --web for the browser
+// view. docs/MIRROR.md is the user's description.
 #pragma once
 
 #include <string>
@@ -15,6 +15,7 @@
 #include "mqtt_options.hpp"
 #include "swingspin/rig/backend.hpp"
 #include "swingspin/rig/source_options.hpp"
+#include "web_options.hpp"
 
 namespace CLI {
 class App;
@@ -40,6 +41,9 @@ struct MirrorCmdOptions {
   /// (the only way anything received over MQTT moves a model); --station:
   /// publish this mirror's student samples and events.
   MqttOptions mqtt;
+  /// --web: the browser view shows both arms (the student's as a ghost)
+  /// and plots the tracking error (docs/MIRROR.md).
+  WebOptions web;
 };
 
 CLI::App* add_mirror_command(CLI::App& app, MirrorCmdOptions& options);

@@ -34,6 +34,8 @@ Result<MirrorSummary> run_mirror_loop(RigSession& session, Mirror& mirror, Sampl
   const double t0 = session.time_s();
   const double report_every_s = 1.0 / std::max(config.report_hz, 0.1);
   double next_report_s = t0;
+  const double view_every_s = 1.0 / std::max(config.view_hz, 0.1);
+  double next_view_s = t0;
   double sum_sq = 0.0;
   std::size_t n_err = 0;
   MirrorState last_state = mirror.state();
@@ -75,6 +77,11 @@ Result<MirrorSummary> run_mirror_loop(RigSession& session, Mirror& mirror, Sampl
     const double now = session.time_s();
     const bool halted = state == MirrorState::stopped || state == MirrorState::fault;
     const bool done = config.duration_s > 0.0 && now - t0 >= config.duration_s;
+    const bool last = halted || done || src.finished || RigSession::stop_requested();
+    if (config.on_view && (now >= next_view_s || last)) {
+      next_view_s = now + view_every_s;
+      config.on_view(make_report());
+    }
     if (now >= next_report_s || halted || done || src.finished) {
       next_report_s = now + report_every_s;
       const MirrorReport r = make_report();

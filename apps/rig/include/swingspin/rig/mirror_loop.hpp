@@ -3,7 +3,8 @@
 // through the readout pipeline (the segment calibration) and hands the
 // student's q_thorax_humerus to the Mirror (mirror.hpp); then it ticks.
 // Every 1/report_hz of rig time it calls the report callback (display,
-// JSON, recording) with the status and both arms' readouts.
+// JSON, recording) with the status and both arms' readouts; every
+// 1/view_hz, the view callback (the browser view) with the same report.
 //
 // Ends at the duration (rig time), when the report callback returns false,
 // at Ctrl-C (the session's stop signals: the controller stops within a tick,
@@ -49,6 +50,11 @@ struct MirrorLoopConfig {
   /// Called with every sample and its readout (e.g. to record it); an
   /// error ends the loop with it. Empty: none.
   std::function<Status(const SourceSample&, const AnatomicalReadout&)> on_sample;
+  /// Called every 1/view_hz of rig time, between ticks as the report is
+  /// (and at the last tick), with a report of its own: for a view that
+  /// wants more than the terminal's lines (the browser view). Empty: none.
+  std::function<void(const MirrorReport&)> on_view;
+  double view_hz = 30.0;
 };
 
 struct MirrorSummary {
