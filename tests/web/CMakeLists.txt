@@ -17,8 +17,14 @@ add_test(NAME web_commands_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web_commands_e2e.sh $<TARGET_FILE:swingspin>)
 set_tests_properties(web_commands_e2e PROPERTIES TIMEOUT 300)
 
+# `mirror --web`: the real binary's event stream, read as the page reads it.
+swingspin_gtest(web_mirror_tests mirror_web_test.cpp)
+target_link_libraries(web_mirror_tests PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(web_mirror_tests PRIVATE SWINGSPIN_BIN="$<TARGET_FILE:swingspin>")
+add_dependencies(web_mirror_tests swingspin)
+
 add_executable(web_test_server web_test_server.cpp)
-target_link_libraries(web_test_server PRIVATE swingspin::web)
+target_link_libraries(web_test_server PRIVATE swingspin::web swingspin::rig)
 swingspin_target_defaults(web_test_server)
 
 # Needs /usr/bin/chromium and apps/web/page/node_modules (npm ci); without

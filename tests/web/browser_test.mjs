@@ -18,7 +18,10 @@
 // clears when a server is back. Nothing here waits a fixed time or
 // samples a moving signal in a time window: the server is paused and
 // stepped to chosen poses, and every wait is for a state of the page
-// (with a deadline that only bounds a failure). Screenshots go to the
+// (with a deadline that only bounds a failure). Mirror reports (`swingspin
+// mirror --web`) show the model as the arm, the student as a ghost and the
+// tracking error in its own plot; a readout sample after them shows as
+// before. Screenshots go to the
 // artifacts folder (paths printed). Missing prerequisites fail the test
 // with what to install; nothing is skipped.
 import { spawn } from 'node:child_process';
@@ -120,9 +123,10 @@ function decodePng(buffer) {
 }
 
 // Pixels by kind: how much is not the background (#020617), and how many
-// are clearly the X (red), Y (green), Z (blue) axes or the yellow path.
+// are clearly the X (red), Y (green), Z (blue) axes, the yellow path or the
+// cyan ghost.
 function pixelCensus({ width, height, pixels }) {
-  const census = { total: width * height, drawn: 0, red: 0, green: 0, blue: 0, yellow: 0 };
+  const census = { total: width * height, drawn: 0, red: 0, green: 0, blue: 0, yellow: 0, cyan: 0 };
   for (let i = 0; i < pixels.length; i += 4) {
     const r = pixels[i]; const g = pixels[i + 1]; const b = pixels[i + 2];
     if (Math.abs(r - 2) + Math.abs(g - 6) + Math.abs(b - 23) > 24) census.drawn += 1;
@@ -130,6 +134,9 @@ function pixelCensus({ width, height, pixels }) {
     if (g > 150 && r < 130 && b < 150) census.green += 1;
     if (b > 170 && r < 130 && g < 190 && b - r > 80) census.blue += 1;
     if (r > 180 && g > 160 && b < 90) census.yellow += 1;
+    // The mirror's ghost arm (scene.js GHOST_COLOR, a cyan wireframe at
+    // 0.8 opacity): not the blue Z axis (far bluer than green).
+    if (r < 120 && g > 150 && b > 170 && Math.abs(g - b) < 45 && g - r > 60) census.cyan += 1;
   }
   return census;
 }
@@ -462,6 +469,97 @@ async function main() {
     const cyclePng = path.join(args.artifacts, 'browser_view_cycle.png');
     await page.screenshot({ path: cyclePng, fullPage: true });
     console.log(`     screenshot after a whole cycle: ${cyclePng}`);
+
+    // Mirror mode: the server publishes a mirror's reports (the encoder
+    // `swingspin mirror --web` uses): the student moving through the
+    // motion, the model 0.25 s behind. The model is the solid arm (and
+    // the numbers), the student the ghost, the error gets its plot; a
+    // readout sample after them shows as before.
+    const modes = () => ({
+      ghost: swingspinView.mirror.ghostQuaternion(),
+      panel: !document.getElementById('mirror').hidden,
+      figure: !document.getElementById('mirror-error-figure').hidden,
+      legend: !document.getElementById('mirror-legend').hidden,
+    });
+    const readoutMode = await page.evaluate(modes);
+    check(readoutMode.ghost === null && !readoutMode.panel && !readoutMode.figure && !readoutMode.legend,
+      `readout samples: no ghost arm, no mirror panel, legend or error plot (${JSON.stringify(readoutMode)})`);
+    cycle += 8;
+    const mirrorTimes = Array.from({ length: 40 }, (_, i) => cycle + 0.6 + 0.05 * i);
+    await server.command(`mirror ${mirrorTimes.join(' ')}`);
+    const lastMirror = mirrorTimes[mirrorTimes.length - 1];
+    await shownAfterNextFrame(page, lastMirror);
+    // The error plot draws on its own period: wait until it has them all.
+    await page.waitForFunction((n) => swingspinView.mirror.errorData().drawn >= n, mirrorTimes.length, WAIT_POLLING);
+    // (The server is paused: nothing changes between the two readings.)
+    const readMirror = async () => ({ ...(await page.evaluate(readShown)), ...(await page.evaluate(() => ({
+      report: swingspinView.mirror.shown,
+      ghost: swingspinView.mirror.ghostQuaternion(),
+      arm: swingspinView.mirror.armQuaternion(),
+      errorData: swingspinView.mirror.errorData(),
+      errorTicks: swingspinView.mirror.errorTicks(),
+      state: document.getElementById('mirror-state').textContent,
+      errorText: document.getElementById('mirror-error').textContent,
+      lagText: document.getElementById('mirror-lag').textContent,
+      title: document.getElementById('numbers-title').textContent,
+    }))) });
+    const m = await readMirror();
+    logged = readLog(logFile);
+    const report = logged.get(lastMirror);
+    check(report?.event === 'mirror' && m.report?.t_s === lastMirror &&
+      JSON.stringify(Object.entries(m.report).sort()) === JSON.stringify(Object.entries(report).sort()),
+    `the page shows the mirror report the server published last (t_s ${m.report?.t_s})`);
+    const sameRotation = (a, b) => Array.isArray(a) && Math.abs(a.reduce((acc, v, i) => acc + v * b[i], 0)) > 1 - 1e-9;
+    check(sameRotation(m.ghost, report.student.q_thorax_humerus),
+      `the ghost arm is the student's (${JSON.stringify(m.ghost)} for ${JSON.stringify(report.student.q_thorax_humerus)})`);
+    check(sameRotation(m.arm, report.model.q_thorax_humerus),
+      `the solid arm is the model's (${JSON.stringify(m.arm)} for ${JSON.stringify(report.model.q_thorax_humerus)})`);
+    // The model's elbow at -(its long axis): R [0, -1, 0] from its quaternion.
+    const [w, x, y, z] = report.model.q_thorax_humerus;
+    const elbow = [-2 * (x * y - w * z), -(1 - 2 * (x * x + z * z)), -2 * (y * z + w * x)];
+    const elbowErr = Math.hypot(m.elbow[0] - elbow[0], m.elbow[1] - elbow[1], m.elbow[2] - elbow[2]);
+    check(elbowErr < 1e-5, `the 3D elbow is the model's (off by ${elbowErr})`);
+    check(Math.abs(shownNumber(m.elevation) - report.model.isb.elevation_deg) <= 0.05 + 1e-9 &&
+      Math.abs(shownNumber(m.swing) - report.model.swing_spin.swing_deg) <= 0.05 + 1e-9,
+    `the numbers are the model's (elevation ${m.elevation} for ${report.model.isb.elevation_deg}, swing ${m.swing})`);
+    check(m.state === 'following' && Math.abs(shownNumber(m.errorText) - report.error_deg) <= 0.05 + 1e-9 &&
+      m.lagText === '250' && m.title === 'Now: the model',
+    `the mirror panel says following, the error and the lag (${m.state}, ${m.errorText} deg, ${m.lagText} ms)`);
+    const plotted = m.errorData;
+    const tail = plotted.t.slice(-mirrorTimes.length);
+    check(JSON.stringify(tail) === JSON.stringify(mirrorTimes) &&
+      plotted.error.slice(-mirrorTimes.length).every((e, i) => e === logged.get(mirrorTimes[i]).error_deg),
+    `the error plot has every report's error (${tail.length} of ${mirrorTimes.length})`);
+    check(Array.isArray(m.errorTicks) && m.errorTicks[0] === 0 && m.errorTicks.length >= 2,
+      `the error plot's y axis starts at 0 deg (${JSON.stringify(m.errorTicks)})`);
+    const mirrorMode = await page.evaluate(modes);
+    check(mirrorMode.panel && mirrorMode.figure && mirrorMode.legend, 'the mirror panel, legend and error plot show');
+    const shot3 = decodePng(await page.locator('#scene').screenshot());
+    const census3 = pixelCensus(shot3);
+    console.log(`     mirror: cyan (ghost) pixels ${census3.cyan}, before ${census2.cyan}; error ${m.errorText} deg`);
+    check(census3.cyan > 100 && census2.cyan < census3.cyan / 10,
+      `the ghost arm is drawn (${census3.cyan} cyan pixels; ${census2.cyan} without it)`);
+    const mirrorPng = path.join(args.artifacts, 'browser_view_mirror.png');
+    await page.screenshot({ path: mirrorPng, fullPage: true });
+    console.log(`     screenshot in mirror mode: ${mirrorPng}`);
+    // The reports go on: the ghost moves with the student.
+    const nextMirror = lastMirror + 0.5;
+    await server.command(`mirror ${nextMirror}`);
+    await shownAfterNextFrame(page, nextMirror);
+    const m2 = await readMirror();
+    logged = readLog(logFile);
+    check(sameRotation(m2.ghost, logged.get(nextMirror).student.q_thorax_humerus) && !sameRotation(m2.ghost, m.ghost),
+      'the ghost arm moves with the next report');
+    ok(`mirror reports: the model solid, the student a ghost, the error plotted (${plotted.t.length} points) and shown`);
+    // A readout sample again: the page as before.
+    const backToReadout = nextMirror + 0.5;
+    await server.command(`publish ${backToReadout}`);
+    const r3 = await shownAfterNextFrame(page, backToReadout);
+    checkReading(r3, readLog(logFile));
+    const after3 = await page.evaluate(modes);
+    check(after3.ghost === null && !after3.panel && !after3.figure && !after3.legend,
+      `a readout sample after mirror reports: no ghost, no mirror panel (${JSON.stringify(after3)})`);
+    ok('a readout sample after the mirror reports shows as before');
 
     // No more samples (the server stays paused, its heartbeats go on):
     // STALE, and still STALE, not DISCONNECTED, once the page has gone

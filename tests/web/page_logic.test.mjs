@@ -1,12 +1,16 @@
 // The page's logic without a browser (node --test): the stream's states
 // (LIVE, STALE, DISCONNECTED) on a fake clock and a fake EventSource, the
-// plotted history, the plots' angle axes, and the number format.
+// plotted history, the plots' angle axes, the number format, and how the
+// page tells a mirror's report from a readout sample.
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 
 import { DEFAULT_RANGE_DEG, angleRange, angleTicks } from '../../apps/web/page/axes.js';
 import { formatDeg } from '../../apps/web/page/panel.js';
 import { GAP_S, History, WINDOW_S } from '../../apps/web/page/history.js';
+import {
+  armSample, errorRange, errorTicks, isMirrorEvent, mirrorState,
+} from '../../apps/web/page/mirror.js';
 import {
   REOPEN_AFTER_MS, SILENT_AFTER_MS, STALE_AFTER_MS, SampleStream, readyStates,
 } from '../../apps/web/page/stream.js';
@@ -206,4 +210,66 @@ test('plot axes: ticks at -90, 0, 90 and 180 deg, the range widened by quarter t
   // multiples of 90 inside it, never -0.
   assert.deepEqual(angleTicks(-45, 100), [0, 90]);
   assert.ok(angleTicks(-45, 100).every((v) => !Object.is(v, -0)));
+});
+
+// A mirror's report as docs/MIRROR.md ("JSON") documents it, written out
+// by hand from that description.
+function mirrorReport(overrides = {}) {
+  const arm = (w, x) => ({
+    q_thorax_humerus: [w, x, 0, 0],
+    isb: { plane_deg: 10, elevation_deg: 20, axial_deg: -5, singular: false },
+    swing_spin: { swing_deg: 20, spin_deg: -5, spin_defined: true },
+  });
+  return {
+    schema: 2, event: 'mirror', t_s: 3.5, state: 'following', hold_reason: 'none', controller: 'idle',
+    clamped: false, clamp_distance_deg: 0, damped_ik: false, error_deg: 0.9, lag_s: 0.03, age_s: 0.004,
+    student: arm(0.8, 0.6), model: { ...arm(1, 0), joints_deg: [1, 2, 3] }, ...overrides,
+  };
+}
+
+test('mirror: a report is told from a readout sample by its fields', () => {
+  assert.equal(isMirrorEvent(mirrorReport()), true);
+  assert.equal(isMirrorEvent(mirrorReport({ student: null })), true);  // before the student's first sample
+  // A readout, demo or replay sample (docs/JSON.md): no event, the arm at the top.
+  const readout = { schema: 2, t_s: 1, q_thorax_humerus: [1, 0, 0, 0], isb: {}, swing_spin: {} };
+  assert.equal(isMirrorEvent(readout), false);
+  assert.equal(isMirrorEvent({ ...readout, event: 'mirror' }), false);  // no model arm
+  assert.equal(isMirrorEvent(mirrorReport({ model: { q_thorax_humerus: [1, 0, 0] } })), false);
+  assert.equal(isMirrorEvent(mirrorReport({ event: 'summary' })), false);
+  assert.equal(isMirrorEvent(null), false);
+});
+
+test('mirror: each arm as the readout sample the panel and the scene read', () => {
+  const r = mirrorReport();
+  const model = armSample(r, 'model');
+  assert.deepEqual(model.q_thorax_humerus, [1, 0, 0, 0]);
+  assert.equal(model.t_s, 3.5);
+  assert.equal(model.schema, 2);
+  assert.equal(model.isb.elevation_deg, 20);
+  assert.deepEqual(armSample(r, 'student').q_thorax_humerus, [0.8, 0.6, 0, 0]);
+  assert.equal(armSample(mirrorReport({ student: null }), 'student'), null);
+});
+
+test('mirror: the state in the terminal\'s words', () => {
+  assert.deepEqual(mirrorState(mirrorReport()), { text: 'following', level: 'ok' });
+  assert.deepEqual(mirrorState(mirrorReport({ clamped: true, clamp_distance_deg: 12.34 })),
+    { text: 'CLAMPED 12.3 deg', level: 'warn' });
+  assert.deepEqual(mirrorState(mirrorReport({ state: 'holding', hold_reason: 'stale_sensor' })),
+    { text: 'HOLDING (stale_sensor)', level: 'bad' });
+  assert.equal(mirrorState(mirrorReport({ state: 'waiting_for_sample' })).text, 'waiting for the sensor');
+  assert.match(mirrorState(mirrorReport({ state: 'waiting_for_key' })).text, /^WAITING: press Enter/);
+  assert.equal(mirrorState(mirrorReport({ state: 'stopped' })).level, 'bad');
+  assert.equal(mirrorState(mirrorReport({ state: 'fault' })).text, 'FAULT');
+});
+
+test('mirror: the error plot\'s axis from 0 to a round top above the largest error', () => {
+  assert.deepEqual(errorRange(undefined, undefined), [0, 5]);
+  assert.deepEqual(errorRange(0, 0.9), [0, 5]);
+  assert.deepEqual(errorRange(0, 5), [0, 5]);
+  assert.deepEqual(errorRange(0, 5.01), [0, 10]);
+  assert.deepEqual(errorRange(0, 33), [0, 50]);
+  assert.deepEqual(errorRange(0, 179), [0, 180]);
+  assert.deepEqual(errorTicks(0, 5), [0, 1, 2, 3, 4, 5]);
+  assert.deepEqual(errorTicks(0, 50), [0, 10, 20, 30, 40, 50]);
+  assert.deepEqual(errorTicks(0, 180), [0, 30, 60, 90, 120, 150, 180]);
 });

@@ -18,6 +18,11 @@
 //                 order, in one go); answers "published <t_s> <count>"
 //   run           publish at the rate again, the motion going on from
 //                 the last sample's time; answers "running <t_s> <count>"
+//   mirror T...   while paused: publish, at each time T, the report of a
+//                 mirror (`swingspin mirror --web`: rig::mirror_json, the
+//                 encoder the command uses) whose student moves through
+//                 the motion and whose model follows 0.25 s behind it;
+//                 answers "published <t_s> <count>"
 //
 // A bad command is answered "error: ..." and changes nothing. The end of
 // standard input, SIGTERM and SIGINT stop it.
@@ -40,6 +45,7 @@
 
 #include "swingspin/core/readout.hpp"
 #include "swingspin/json/sample_json.hpp"
+#include "swingspin/rig/mirror_loop.hpp"
 #include "swingspin/web/web_view.hpp"
 
 namespace {
@@ -92,6 +98,8 @@ int usage() {
   return 2;
 }
 
+constexpr double kMirrorLag_s = 0.25;
+
 class Producer {
  public:
   Producer(swingspin::web::WebView& view, std::ofstream& log) : view_(view), log_(log) {
@@ -110,6 +118,32 @@ class Producer {
       log_ << sample.dump() << '\n' << std::flush;
     }
     view_.publish(sample);
+    last_t_s_ = t_s;
+    ++count_;
+  }
+
+  // A mirror's report: the student at t_s, the model where the student
+  // was kMirrorLag_s before, following.
+  void publish_mirror(double t_s) {
+    const swingspin::Rotation student = codman(t_s);
+    const swingspin::Rotation model = codman(std::max(0.0, t_s - kMirrorLag_s));
+    swingspin::rig::MirrorReport report;
+    swingspin::rig::MirrorStatus& s = report.status;
+    s.state = swingspin::rig::MirrorState::following;
+    s.t_s = t_s;
+    s.age_s = 0.01;
+    s.student = student;
+    s.model = model;
+    s.error_rad = student.angular_distance_rad(model);
+    s.lag_s = kMirrorLag_s;
+    const swingspin::AnatomicalReadout student_readout = swingspin::anatomical_readout(student);
+    report.student = &student_readout;
+    report.model = swingspin::anatomical_readout(model);
+    const nlohmann::json event = swingspin::rig::mirror_json(report);
+    if (log_.is_open()) {
+      log_ << event.dump() << '\n' << std::flush;
+    }
+    view_.publish(event);
     last_t_s_ = t_s;
     ++count_;
   }
@@ -203,33 +237,38 @@ int main(int argc, char** argv) {
       run_wall = Clock::now();
       next = run_wall + period;
       answer("running", producer);
-    } else if (command == "publish") {
+    } else if (command == "publish" || command == "mirror") {
       std::vector<double> times;
       std::string word;
       while (words >> word) {
         char* end = nullptr;
         const double t = std::strtod(word.c_str(), &end);
         if (end == word.c_str() || *end != '\0' || !std::isfinite(t)) {
-          std::printf("error: publish: '%s' is not a time in seconds\n", word.c_str());
+          std::printf("error: %s: '%s' is not a time in seconds\n", command.c_str(), word.c_str());
           std::fflush(stdout);
           return;
         }
         times.push_back(t);
       }
       if (running) {
-        std::printf("error: publish: pause first\n");
+        std::printf("error: %s: pause first\n", command.c_str());
       } else if (times.empty()) {
-        std::printf("error: publish: no time given\n");
+        std::printf("error: %s: no time given\n", command.c_str());
       } else {
         for (const double t : times) {
-          producer.publish(t);
+          if (command == "mirror") {
+            producer.publish_mirror(t);
+          } else {
+            producer.publish(t);
+          }
         }
         answer("published", producer);
         return;
       }
       std::fflush(stdout);
     } else if (!command.empty()) {
-      std::printf("error: unknown command '%s' (pause, run, publish T...)\n", command.c_str());
+      std::printf("error: unknown command '%s' (pause, run, publish T..., mirror T...)\n",
+                  command.c_str());
       std::fflush(stdout);
     }
   };

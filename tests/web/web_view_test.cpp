@@ -206,6 +206,7 @@ TEST(WebViewPage, ServesEachFileWithItsContentType) {
       {"/app.js", kPage + "/app.js", "text/javascript; charset=utf-8"},
       {"/scene.js", kPage + "/scene.js", "text/javascript; charset=utf-8"},
       {"/stream.js", kPage + "/stream.js", "text/javascript; charset=utf-8"},
+      {"/mirror.js", kPage + "/mirror.js", "text/javascript; charset=utf-8"},
       {"/style.css", kPage + "/style.css", "text/css; charset=utf-8"},
       {"/favicon.svg", kPage + "/favicon.svg", "image/svg+xml"},
       {"/vendor/three/three.module.js", modules + "/three/build/three.module.js",

@@ -1,9 +1,12 @@
 // The browser view: follows the live sample stream, draws the latest
 // sample on every animation frame, and says when the stream is stale or
-// lost. Read-only: it sends nothing to the rig.
+// lost. Read-only: it sends nothing to the rig. A mirror's report
+// (`swingspin mirror --web`, mirror.js) shows the model as the arm and the
+// student as a ghost, with the tracking error.
 import { SampleStream } from './stream.js';
 import { Panel } from './panel.js';
-import { Plots } from './plots.js';
+import { makePlot, Plots } from './plots.js';
+import { armSample, isMirrorEvent, MirrorView } from './mirror.js';
 import { RigScene } from './scene.js';
 
 const PLOT_PERIOD_MS = 50;
@@ -12,13 +15,22 @@ const STATUS_WORDS = { connecting: 'CONNECTING', live: 'LIVE', stale: 'STALE', d
 const panel = new Panel();
 const scene = new RigScene(document.getElementById('scene'));
 const plots = new Plots(document.getElementById('plot-isb'), document.getElementById('plot-swing-spin'));
+const mirror = new MirrorView(makePlot);
 let pending = null;  // the newest sample not yet drawn
+let pendingReport = null;  // with it, the mirror's report it came from (or null)
 
 const stream = new SampleStream({
   onSample(sample) {
-    pending = sample;
-    scene.addToPath(sample);
-    plots.add(sample);
+    let arm = sample;
+    pendingReport = null;
+    if (isMirrorEvent(sample)) {
+      arm = armSample(sample, 'model');
+      pendingReport = sample;
+      mirror.add(sample);
+    }
+    pending = arm;
+    scene.addToPath(arm);
+    plots.add(arm);
   },
 });
 
@@ -48,12 +60,15 @@ let lastPlotAt = 0;
 function frame(now) {
   if (pending) {
     scene.setSample(pending);
+    scene.setGhost(pendingReport?.student?.q_thorax_humerus ?? null);
     panel.show(pending, stream.rateHz());
+    mirror.show(pendingReport);
     pending = null;
   }
   if (now - lastPlotAt >= PLOT_PERIOD_MS) {
     lastPlotAt = now;
     plots.draw();
+    mirror.draw();
   }
   showStatus();
   scene.render();
@@ -83,6 +98,14 @@ window.swingspinView = {
   labels: () => scene.labels.map((l) => ({ text: l.text, canvas: l.canvas,
     scale: [l.sprite.scale.x, l.sprite.scale.y] })),
   yTicks: () => plots.yTicks(),
+  // Mirror mode: the report shown, the arms as drawn, the plotted error.
+  mirror: {
+    get shown() { return mirror.shown; },
+    ghostQuaternion: () => scene.ghostQuaternion(),
+    armQuaternion: () => scene.armQuaternion(),
+    errorData: () => mirror.errorData(),
+    errorTicks: () => (mirror.plot ? (mirror.plot.axes[1]._splits ?? []).slice() : null),
+  },
 };
 
 stream.open();

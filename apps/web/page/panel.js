@@ -60,7 +60,8 @@ export class Panel {
     el.source.textContent = sample.source_description || sample.source || '—';
     el.time.textContent = Number.isFinite(sample.t_s) ? `${sample.t_s.toFixed(2)} s` : '—';
     el.rate.textContent = `${rateHz} samples/s`;
-    el.calibrated.textContent = sample.calibrated ? 'yes' : 'no (nominal mounting)';
+    el.calibrated.textContent = sample.calibrated === undefined ? '—'
+      : (sample.calibrated ? 'yes' : 'no (nominal mounting)');
     this.shown = sample;
   }
 

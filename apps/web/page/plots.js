@@ -7,17 +7,20 @@ import { History, WINDOW_S } from './history.js';
 const AXIS = { stroke: '#cbd5e1', grid: { stroke: '#334155', width: 1 }, ticks: { stroke: '#475569' },
   font: '16px system-ui, sans-serif', labelFont: '16px system-ui, sans-serif' };
 
-function makePlot(target, series) {
+// A plot of a few series against t_s over the last WINDOW_S seconds; the y
+// axis the angle axis (axes.js) unless `y` gives its own range and splits
+// (functions of the data's min and max, as uPlot calls them).
+export function makePlot(target, series, y = { range: angleRange, splits: angleTicks }) {
   const size = () => ({ width: Math.max(200, target.clientWidth), height: Math.max(160, target.clientHeight - 40) });
   const opts = {
     ...size(),
     scales: {
       x: { time: false, range: (u, min, max) => [max - WINDOW_S, max] },
-      y: { range: (u, min, max) => angleRange(min, max) },
+      y: { range: (u, min, max) => y.range(min, max) },
     },
     axes: [
       { ...AXIS, label: 't (s)', values: (u, ticks) => ticks.map((v) => v.toFixed(0)) },
-      { ...AXIS, label: 'deg', size: 60, splits: (u, axis, min, max) => angleTicks(min, max),
+      { ...AXIS, label: 'deg', size: 60, splits: (u, axis, min, max) => y.splits(min, max),
         values: (u, ticks) => ticks.map((v) => v.toFixed(0)) },
     ],
     series: [{ label: 't (s)', value: (u, v) => (v === null ? '—' : v.toFixed(2)) },

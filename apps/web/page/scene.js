@@ -1,5 +1,6 @@
 // The 3D view (three.js): the thorax and the right humerus, their frame
-// axes, and the elbow's path on a sphere centred on the shoulder.
+// axes, and the elbow's path on a sphere centred on the shoulder; in
+// mirror mode also a second arm, the ghost (setGhost).
 //
 // Coordinates: the scene's world is the ISB thorax frame itself (X
 // forward, Y up, Z right). three.js's world is right-handed with Y up,
@@ -133,10 +134,9 @@ function makeThorax(labels) {
   return group;
 }
 
-function makeHumerus(labels) {
+// The humerus and the forearm, in the given materials.
+function armShapes(bone, forearmSkin) {
   const group = new THREE.Group();
-  const bone = new THREE.MeshLambertMaterial({ color: 0xe2e8f0 });
-  const forearmSkin = new THREE.MeshLambertMaterial({ color: 0xfb923c });
   const headBall = new THREE.Mesh(new THREE.SphereGeometry(0.11, 24, 16), bone);
   const shaft = new THREE.Mesh(new THREE.CapsuleGeometry(0.055, 0.8, 8, 20), bone);
   shaft.position.y = -0.5;
@@ -150,7 +150,26 @@ function makeHumerus(labels) {
   const hand = new THREE.Mesh(new THREE.SphereGeometry(0.065, 20, 12), forearmSkin);
   hand.position.set(0.53, -ELBOW_DISTANCE, 0);
   group.add(headBall, shaft, elbow, forearm, hand);
+  return group;
+}
+
+function makeHumerus(labels) {
+  const group = armShapes(new THREE.MeshLambertMaterial({ color: 0xe2e8f0 }),
+    new THREE.MeshLambertMaterial({ color: 0xfb923c }));
   group.add(axes(0.42, 0.012, ['x', 'y', 'z'], 0.12, labels));
+  return group;
+}
+
+// The student's arm in mirror mode (mirror.js): a cyan wireframe ghost of
+// the same arm, without axes, drawn over the solid one.
+export const GHOST_COLOR = 0x67e8f9;
+function makeGhost() {
+  const wire = new THREE.MeshBasicMaterial({
+    color: GHOST_COLOR, wireframe: true, transparent: true, opacity: 0.8, depthWrite: false,
+  });
+  const group = armShapes(wire, wire);
+  group.renderOrder = 5;
+  group.visible = false;
   return group;
 }
 
@@ -187,6 +206,8 @@ export class RigScene {
     this.scene.add(makeThorax(this.labels));
     this.humerus = makeHumerus(this.labels);
     this.scene.add(this.humerus);
+    this.ghost = makeGhost();
+    this.scene.add(this.ghost);
 
     const sphere = new THREE.Mesh(new THREE.SphereGeometry(ELBOW_DISTANCE, 48, 32),
       new THREE.MeshBasicMaterial({ color: 0x93c5fd, transparent: true, opacity: 0.07, depthWrite: false }));
@@ -251,6 +272,27 @@ export class RigScene {
     const elbow = new THREE.Vector3(0, -ELBOW_DISTANCE, 0).applyQuaternion(this.humerus.quaternion);
     this.elbowMarker.position.copy(elbow);
     this.sampleShown = sample;
+  }
+
+  // The ghost arm (mirror mode: the student's), at this [w, x, y, z]
+  // orientation; hidden for anything else (null, a readout sample).
+  setGhost(q) {
+    const ok = Array.isArray(q) && q.length === 4 && q.every(Number.isFinite);
+    this.ghost.visible = ok;
+    if (ok) this.ghost.quaternion.copy(threeQuaternion(q)).normalize();
+  }
+
+  // The ghost's orientation [w, x, y, z] as drawn, or null when hidden.
+  ghostQuaternion() {
+    if (!this.ghost.visible) return null;
+    const q = this.ghost.quaternion;
+    return [q.w, q.x, q.y, q.z];
+  }
+
+  // The solid arm's orientation [w, x, y, z] as drawn.
+  armQuaternion() {
+    const q = this.humerus.quaternion;
+    return [q.w, q.x, q.y, q.z];
   }
 
   addTrailPoint(dir) {
