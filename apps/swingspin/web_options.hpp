@@ -1,5 +1,5 @@
 // The browser view's command-line options, shared by `swingspin demo`,
-// `readout` and `replay` (--web, --web-port, --web-address,
+// `readout`, `replay` and `mirror` (--web, --web-port, --web-address,
 // --web-allow-remote). The view's samples are paced to the page by
 // web::WebPublisher (swingspin/web/publisher.hpp).
 //

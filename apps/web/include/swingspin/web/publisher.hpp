@@ -1,4 +1,5 @@
-// Hands readout samples (swingspin/json/sample_json.hpp) to a browser view
+// Hands readout samples (swingspin/json/sample_json.hpp), or any other JSON
+// event the page reads (a mirror's report), to a browser view
 // at most max_hz times a wall-clock second: a sensor at 100 Hz and a control
 // loop at 1 kHz both become a smooth page without flooding it. The newest
 // sample always wins: one held back is sent by the next offer(), idle() or

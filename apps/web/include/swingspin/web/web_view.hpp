@@ -1,7 +1,8 @@
 // The browser view of the rig: a read-only HTTP server that serves the
 // page (built into the program, assets.hpp) and streams samples (the
-// readout sample of swingspin/json/sample_json.hpp, schema 2) to every
-// page that is open.
+// readout sample of swingspin/json/sample_json.hpp, schema 2, or the
+// mirror's report of swingspin/rig/mirror_loop.hpp, which the page tells
+// by its fields) to every page that is open.
 //
 //   GET /         the page (index.html), and its files and libraries
 //   GET /events   text/event-stream: "retry: 1000", the latest sample at
