@@ -142,6 +142,18 @@ class MosquittoBroker {
     }
   }
   void stop() { kill(); }
+  /// SIGSTOP: the broker keeps its connections but reads and answers
+  /// nothing (a stalled network); thaw() is SIGCONT.
+  void freeze() const {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGSTOP);
+    }
+  }
+  void thaw() const {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGCONT);
+    }
+  }
   [[nodiscard]] int port() const { return port_; }
   [[nodiscard]] std::string url() const { return "mqtt://127.0.0.1:" + std::to_string(port_); }
   [[nodiscard]] std::string log_path() const { return (dir_ / "mosquitto.log").string(); }

@@ -182,6 +182,69 @@ TEST(Station, ReconnectsByItselfAfterTheBrokerRestartsAndCountsWhatItDropped) {
   EXPECT_TRUE((*station)->last_error().empty()) << (*station)->last_error();
 }
 
+TEST(Station, TheReconnectedStatusSaysWhatWasDropped) {
+  MosquittoBroker broker;
+  ASSERT_TRUE(broker.start());
+  auto station = Station::connect(options_for(broker));
+  ASSERT_TRUE(station) << station.error().message;
+  // Killed at once: the first status may not have been acknowledged, and
+  // the client library sends it again after the reconnection; the fresh
+  // one must still be the retained status.
+  broker.kill();
+  ASSERT_TRUE(eventually([&] { return !(*station)->stats().connected; }));
+  for (int i = 0; i < 7; ++i) {
+    (*station)->publish_sample(sample(i), 0.01 * i);
+  }
+  ASSERT_TRUE(eventually([&] { return (*station)->stats().samples_dropped == 7; }));
+  ASSERT_TRUE(broker.start());  // the same port
+  ASSERT_TRUE(eventually([&] { return (*station)->stats().connects == 2; }));
+  // The retained status, read by a client that comes afterwards.
+  Subscriber sub(broker, "swingspin/lab1/status");
+  const auto got = sub.wait_messages(1);
+  ASSERT_EQ(got.size(), 1U);
+  const nlohmann::json status = nlohmann::json::parse(got[0].second);
+  EXPECT_EQ(status["state"], "online");
+  EXPECT_EQ(status["connects"], 2);
+  EXPECT_EQ(status["samples_dropped"], 7);
+}
+
+// The producer (a command's sample loop, between control ticks) never
+// waits on the broker: with the broker frozen, its socket buffers fill and
+// the station's sender can hand nothing more to the connection, yet every
+// publish returns, the queue stays bounded (the oldest samples dropped),
+// and afterwards what was sent and what was dropped account for every
+// sample, as the independent subscriber counts them.
+TEST(Station, PublishingNeverWaitsOnAFrozenBroker) {
+  MosquittoBroker broker;
+  ASSERT_TRUE(broker.start());
+  Subscriber sub(broker, "swingspin/lab1/sample");
+  ASSERT_TRUE(sub.ready());
+  StationOptions o = options_for(broker);
+  o.queue_capacity = 32;
+  o.keepalive_s = 600;  // the frozen broker is not declared lost meanwhile
+  auto station = Station::connect(o);
+  ASSERT_TRUE(station) << station.error().message;
+  broker.freeze();
+  // 4000 samples of 4 KiB: 16 MiB, far more than the loopback socket's
+  // buffers take while nothing reads them.
+  const std::string filler(4096, 'x');
+  constexpr int kSamples = 4000;
+  for (int i = 0; i < kSamples; ++i) {
+    nlohmann::json j = sample(i);
+    j["filler"] = filler;
+    (*station)->publish_sample(std::move(j), 0.01 * i);
+  }
+  const StationStats frozen = (*station)->stats();
+  broker.thaw();
+  EXPECT_EQ(frozen.samples_offered, static_cast<std::uint64_t>(kSamples));
+  EXPECT_GT(frozen.samples_dropped, 0U);
+  EXPECT_TRUE(frozen.connected);
+  ASSERT_TRUE((*station)->drain(60.0));
+  const StationStats s = (*station)->stats();
+  EXPECT_EQ(s.samples_sent + s.samples_dropped, static_cast<std::uint64_t>(kSamples));
+  EXPECT_EQ(sub.wait_messages(s.samples_sent).size(), s.samples_sent);
+}
+
 }  // namespace
 }  // namespace swingspin::mqtt
 

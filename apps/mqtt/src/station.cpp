@@ -3,6 +3,7 @@
 #include <mosquitto.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <deque>
 #include <map>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <utility>
 
@@ -59,7 +61,11 @@ struct Station::Impl {
   std::deque<Message> events;
   std::size_t in_flight = 0;
   std::map<int, std::string> acknowledged;  ///< QoS 1 mid -> topic, until PUBACK
-  std::optional<int> refused_rc;            ///< a CONNACK that refused us
+  /// QoS 0 samples handed to the client library and not yet written to the
+  /// connection (mids): lost, and counted so, if the connection goes first.
+  std::set<int> samples_unwritten;
+  bool status_after_resend = false;  ///< the online status waits for a resent one's PUBACK
+  std::optional<int> refused_rc;     ///< a CONNACK that refused us
   std::optional<double> last_sample_t_s;
   StationStats stats;
   std::string last_error;
@@ -76,7 +82,14 @@ struct Station::Impl {
       self->stats.connected = true;
       ++self->stats.connects;
       self->last_error.clear();
-      self->publish_locked(self->status_message("online"));
+      // A status the broker had not acknowledged when the connection went
+      // is sent again first by the client library: the fresh one waits for
+      // its PUBACK, or the stale one would end up the retained status.
+      if (self->status_unacknowledged()) {
+        self->status_after_resend = true;
+      } else {
+        self->publish_locked(self->status_message("online"));
+      }
     } else {
       self->refused_rc = rc;
       self->last_error = "the broker at " + self->o.broker.url() + " refused station " +
@@ -90,6 +103,9 @@ struct Station::Impl {
     const std::lock_guard lock(self->mu);
     self->stats.connected = false;
     self->in_flight = 0;
+    // The client library discards QoS 0 messages it had not written.
+    self->stats.samples_dropped += self->samples_unwritten.size();
+    self->samples_unwritten.clear();
     if (rc != 0 && !self->stopping && !self->refused_rc) {
       self->last_error = "lost the broker at " + self->o.broker.url() +
                          "; retrying (samples meanwhile are dropped and counted)";
@@ -103,6 +119,9 @@ struct Station::Impl {
     if (self->in_flight > 0) {
       --self->in_flight;
     }
+    if (self->samples_unwritten.erase(mid) > 0) {
+      ++self->stats.samples_sent;
+    }
     const auto it = self->acknowledged.find(mid);
     if (it != self->acknowledged.end()) {
       if (rc >= 128) {
@@ -114,21 +133,33 @@ struct Station::Impl {
         ++self->stats.events_sent;
       }
       self->acknowledged.erase(it);
+      if (self->status_after_resend && self->stats.connected && !self->status_unacknowledged()) {
+        self->status_after_resend = false;
+        self->publish_locked(self->status_message("online"));
+      }
     }
     self->cv.notify_all();
   }
 
   // --- under mu ------------------------------------------------------------
+  [[nodiscard]] bool status_unacknowledged() const {
+    return std::any_of(acknowledged.begin(), acknowledged.end(),
+                       [&](const auto& a) { return a.second == status_topic; });
+  }
   [[nodiscard]] Message status_message(const char* state) const {
     nlohmann::json j = o.info;
     j["schema"] = 2;
     j["station"] = o.station;
     j["state"] = state;
     j["utc"] = utc_now();
+    // What was lost so far, for whoever watches the station: after a
+    // reconnection, the samples dropped while the broker was away.
+    j["connects"] = stats.connects;
+    j["samples_dropped"] = stats.samples_dropped;
     return Message{status_topic, j.dump(), 1, true};
   }
   /// Hands one message to the client library. True when it took it.
-  bool publish_locked(const Message& msg) {
+  bool publish_locked(const Message& msg, bool is_sample = false) {
     int mid = 0;
     const int rc =
         mosquitto_publish_v5(m, &mid, msg.topic.c_str(), static_cast<int>(msg.payload.size()),
@@ -137,6 +168,9 @@ struct Station::Impl {
       return false;
     }
     ++in_flight;
+    if (is_sample) {
+      samples_unwritten.insert(mid);
+    }
     if (msg.qos > 0) {
       acknowledged[mid] = msg.topic;
     }
@@ -169,10 +203,8 @@ struct Station::Impl {
       const bool is_sample = &from == &samples;
       Message msg = std::move(from.front());
       from.pop_front();
-      if (publish_locked(msg)) {
-        if (is_sample) {
-          ++stats.samples_sent;
-        }
+      if (publish_locked(msg, is_sample)) {
+        // A sample counts as sent once written (on_publish).
       } else if (is_sample) {
         ++stats.samples_dropped;
       } else {
@@ -308,6 +340,7 @@ bool Station::drain(double timeout_s) {
   std::unique_lock lock(s.mu);
   return s.cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] {
     return s.samples.empty() && s.events.empty() && s.acknowledged.empty() &&
+           (s.samples_unwritten.empty() || !s.stats.connected) &&
            (s.in_flight == 0 || !s.stats.connected);
   });
 }

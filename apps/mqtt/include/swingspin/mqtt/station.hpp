@@ -6,7 +6,9 @@
 //                               with "utc" added; QoS 0; capped at
 //                               max_rate_hz when given
 //   swingspin/<station>/status  retained, QoS 1: {"state": "online", ...what
-//                               the station is}; the broker's last will
+//                               the station is, "connects" (1, then 2 after
+//                               a first reconnection...), "samples_dropped"
+//                               (so far)}; the broker's last will
 //                               sets {"state": "offline"} when the station
 //                               vanishes (kill -9, a lost network)
 //   swingspin/<station>/event   QoS 1: stop, fault, link lost/back, ...
@@ -58,7 +60,9 @@ struct StationOptions {
 
 struct StationStats {
   std::uint64_t samples_offered = 0;
-  std::uint64_t samples_sent = 0;     ///< handed to the broker's connection
+  /// Written to the broker's connection (a sample the client library held
+  /// when the connection went counts as dropped instead).
+  std::uint64_t samples_sent = 0;
   std::uint64_t samples_skipped = 0;  ///< under the rate cap (not a loss)
   std::uint64_t samples_dropped = 0;  ///< lost: queue full or broker away
   std::uint64_t events_sent = 0;      ///< acknowledged by the broker (QoS 1)
