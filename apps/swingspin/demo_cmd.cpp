@@ -123,6 +123,32 @@ std::string accuracy_text(const RigDescription& rig, const RigSession& s) {
       bound_deg);
 }
 
+/// The station's status says what it is; a session that stops or faults
+/// is an event at the end (CommandStation::watch).
+Status start_demo_station(CommandStation& station, const DemoOptions& o,
+                          const std::string& rig_path, const std::string& seq_path, RigSession& s) {
+  if (Status st = station.start(o.mqtt, {{"rig", rig_path},
+                                         {"sequence", seq_path},
+                                         {"backend", s.backend_description()},
+                                         {"rate_hz", o.rate_hz}});
+      !st) {
+    return st;
+  }
+  station.watch(s);
+  return {};
+}
+
+/// A move's end as an event: the pose reached and the error, as drive's.
+void publish_reached(CommandStation& station, const RigSession& s, const rig::PlannedMove& pm,
+                     const Result<MoveResult>& m) {
+  if (m) {
+    station.event("reached", s.time_s(),
+                  {{"label", pm.move.label},
+                   {"error_deg", rad_to_deg(m->error_rad)},
+                   {"q_thorax_humerus", swingspin::json::rotation_json(m->reached)}});
+  }
+}
+
 }  // namespace
 
 int run_demo(const DemoOptions& options) {
@@ -133,6 +159,11 @@ int run_demo(const DemoOptions& options) {
     return fail(options, 1, rig.error().message, rig.error().code);
   }
   const std::string seq_path = swingspin::rig::data_path("sequences") + "/codman.seq";
+  // The broker's options before anything is opened.
+  if (Status st = check_mqtt_options(options.mqtt); !st) {
+    return fail(options, rig::is_usage_error(st.error()) ? 2 : 1, st.error().message,
+                st.error().code);
+  }
   // The browser view first: a port in use fails before anything moves.
   auto view = start_web_view(options.web);
   if (!view) {
@@ -151,24 +182,33 @@ int run_demo(const DemoOptions& options) {
   }
   RigSession& s = **session;
   RigSession::install_stop_signals();
+  CommandStation station("demo");
+  if (Status st = start_demo_station(station, options, rig_path, seq_path, s); !st) {
+    return fail(options, rig::is_usage_error(st.error()) ? 2 : 1, st.error().message,
+                st.error().code);
+  }
   web::WebPublisher publisher(view->get());
   swingspin::json::SampleInfo info;
   info.source = "rig";
   info.source_description = s.is_hardware() ? s.backend_description() : "simulated rig";
   auto show = [&](const Rotation& q_thorax_humerus) {
-    if (publisher.active()) {
-      publisher.offer(swingspin::json::sample_json(
-          s.time_s(), rig_readout(s.time_s(), q_thorax_humerus), info));
+    if (publisher.active() || station.active()) {
+      json j =
+          swingspin::json::sample_json(s.time_s(), rig_readout(s.time_s(), q_thorax_humerus), info);
+      station.sample(j, s.time_s());
+      publisher.offer(std::move(j));
     }
   };
+  // Shown in the browser or published: the pose while the arm moves and holds.
+  const bool watched = publisher.active() || station.active();
   const std::function<void(const MoveProgress&)> progress =
-      publisher.active() ? std::function<void(const MoveProgress&)>(
-                               [&](const MoveProgress& p) { show(p.q_thorax_humerus); })
-                         : std::function<void(const MoveProgress&)>();
+      watched ? std::function<void(const MoveProgress&)>(
+                    [&](const MoveProgress& p) { show(p.q_thorax_humerus); })
+              : std::function<void(const MoveProgress&)>();
   // Holds in slices of whole ticks (about a 60th of a second, at least a
   // tick), so that the view keeps moving with the rig.
   auto hold = [&](double seconds) {
-    if (!publisher.active()) {
+    if (!watched) {
       s.hold(seconds);
       return;
     }
@@ -185,9 +225,11 @@ int run_demo(const DemoOptions& options) {
   // A move whose readings prove a joint over its speed limit is a fault
   // (MoveResult::overspeed): the demo stops there, as on any other fault.
   auto run = [&](const rig::PlannedMove& pm) -> Result<MoveResult> {
+    station.event("move", s.time_s(), {{"label", pm.move.label}});
     auto m = s.run_plan(pm.plan, progress);
     show(s.measured_orientation());
     publisher.flush();
+    publish_reached(station, s, pm, m);
     if (m && !m->overspeed.empty()) {
       return Error{ErrorCode::device, m->overspeed};
     }

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "mqtt_options.hpp"
 #include "swingspin/rig/backend.hpp"
 #include "web_options.hpp"
 
@@ -22,6 +23,10 @@ struct DemoOptions {
   /// Plan and check the whole demo, print what each move would do, move
   /// nothing; exit 0 only when all of it would run.
   bool check = false;
+  /// --mqtt URL --station NAME: publish the model's pose (the readout's
+  /// sample JSON, as the browser view gets it), each move and the e-stop
+  /// and faults as a station (docs/MQTT.md).
+  MqttOptions mqtt;
 };
 
 /// Runs the demo, printing to standard output (with --json, one event per

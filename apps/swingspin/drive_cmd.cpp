@@ -261,6 +261,11 @@ int run_drive(const DriveOptions& options) {
     }
     single = *t;
   }
+  // The broker's options too, before any device is opened.
+  if (Status st = check_mqtt_options(options.mqtt); !st) {
+    return fail(options, rig::is_usage_error(st.error()) ? 2 : 1, st.error().message,
+                st.error().code);
+  }
   SessionOptions so;
   so.rate_hz = options.rate_hz;
   so.realtime = options.realtime;

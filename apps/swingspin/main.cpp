@@ -124,6 +124,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1.0, 1000.0));
   add_backend_options(demo, demo_options.backend);
   swingspin::app::add_web_options(demo, demo_options.web);
+  swingspin::app::add_mqtt_options(demo, demo_options.mqtt);
   demo->add_flag("--check", demo_options.check,
                  "Plan and check the whole demo, print what each move would do and move nothing; "
                  "exit 0 only when all of it would run");

@@ -154,6 +154,10 @@ int run_mirror(const MirrorCmdOptions& options) {
   if (std::string why = rig::conflicting_source_options(options.source); !why.empty()) {
     return fail(why, 2);
   }
+  // The broker's options before any device is opened.
+  if (Status st = check_mqtt_options(options.mqtt); !st) {
+    return fail(st.error().message, rig::is_usage_error(st.error()) ? 2 : 1);
+  }
   const std::string rig_path =
       options.rig_path.empty() ? rigfile::default_rig_path() : options.rig_path;
   auto rig = rigfile::load_rig_file(rig_path);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <utility>
 
 #include <CLI/CLI.hpp>
@@ -43,6 +44,10 @@ Result<BrokerLogin> broker_login(const MqttOptions& o) {
   }
   if (!o.ca_file.empty() && !broker->tls) {
     return Error{ErrorCode::out_of_range, "--mqtt-ca is for an mqtts:// broker"};
+  }
+  if (!o.ca_file.empty() && !std::ifstream(o.ca_file).good()) {
+    return Error{ErrorCode::out_of_range,
+                 "--mqtt-ca " + o.ca_file + ": cannot be read (the CA certificate, PEM)"};
   }
   auto credentials = mqtt::read_credentials(o.credentials_file);
   if (!credentials) {
@@ -95,7 +100,7 @@ void adapt_mirror_to_source(const rig::SampleSource& source, rig::MirrorOptions&
   options.stale_after_s = std::max(options.stale_after_s, periods_s) + kRemoteLatencyAllowance_s;
 }
 
-Result<std::unique_ptr<mqtt::Station>> start_station(const MqttOptions& o, nlohmann::json info) {
+Status check_mqtt_options(const MqttOptions& o) {
   if (o.url.empty()) {
     if (!o.station.empty() || !o.credentials_file.empty() || !o.ca_file.empty() ||
         o.rate_hz > 0.0 || !o.from.empty()) {
@@ -105,14 +110,35 @@ Result<std::unique_ptr<mqtt::Station>> start_station(const MqttOptions& o, nlohm
                                   : "--station, --from, --mqtt-credentials, --mqtt-ca and "
                                     "--mqtt-rate need --mqtt URL"};
     }
-    return std::unique_ptr<mqtt::Station>();
+    return {};
   }
-  if (o.station.empty()) {
-    if (!o.from.empty()) {
-      return std::unique_ptr<mqtt::Station>();  // --from alone: read, publish nothing
-    }
+  if (o.station.empty() && o.from.empty()) {
     return Error{ErrorCode::out_of_range,
                  "--mqtt needs --station NAME to publish (e.g. --station bench1)"};
+  }
+  if (!o.station.empty()) {
+    if (Status st = mqtt::check_station_name(o.station); !st) {
+      return st.error();
+    }
+  }
+  if (!o.from.empty()) {
+    if (Status st = mqtt::check_station_name(o.from, "--from"); !st) {
+      return st.error();
+    }
+  }
+  auto login = broker_login(o);
+  if (!login) {
+    return login.error();
+  }
+  return {};
+}
+
+Result<std::unique_ptr<mqtt::Station>> start_station(const MqttOptions& o, nlohmann::json info) {
+  if (Status st = check_mqtt_options(o); !st) {
+    return st.error();
+  }
+  if (o.url.empty() || o.station.empty()) {
+    return std::unique_ptr<mqtt::Station>();  // no station (--from alone: read, publish nothing)
   }
   auto login = broker_login(o);
   if (!login) {

@@ -78,6 +78,12 @@ Result<std::unique_ptr<rig::SampleSource>> open_sample_source(const RigDescripti
 inline constexpr double kRemoteLatencyAllowance_s = 0.1;
 void adapt_mirror_to_source(const rig::SampleSource& source, rig::MirrorOptions& options);
 
+/// The options checked as far as can be without a broker: the URL, the
+/// station's name, the credentials file and the CA file (readable). For a
+/// command to call before it opens a device: a bad option then fails
+/// first, with nothing opened (usage errors name the option).
+Status check_mqtt_options(const MqttOptions& options);
+
 /// The station, connected when options.url is given (else a null pointer);
 /// `info` goes into its retained status. Errors name the option to change.
 Result<std::unique_ptr<mqtt::Station>> start_station(const MqttOptions& options,

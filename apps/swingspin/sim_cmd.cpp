@@ -19,7 +19,11 @@
 #include <CLI/CLI.hpp>
 
 #include "swingspin/core/angles.hpp"
+#include "swingspin/core/kinematics.hpp"
+#include "swingspin/core/readout.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
+#include "swingspin/json/core_json.hpp"
+#include "swingspin/json/report_json.hpp"
 #include "swingspin/rig/backend.hpp"
 #include "swingspin/rig/motions.hpp"
 #include "swingspin/rig/session.hpp"
@@ -197,6 +201,7 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
                   "The student arm's joint speed limit")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1000.0));
+  add_mqtt_options(sim, options.mqtt);
   sim->add_flag("--firmware", options.firmware,
                 "Serve the firmware bridge instead: the real firmware image on a simulated AVR "
                 "board with an MPU-6050 (a bridge_pwm rig, e.g. the default gimbal)");
@@ -260,6 +265,52 @@ void run_student_arm(const RigDescription& rig, const std::string& maestro_path,
   }
 }
 
+/// A simulated arm's true pose: {"t_s", "q_thorax_humerus", "isb",
+/// "swing_spin", "joints_deg"}, by the rig's forward kinematics from the
+/// device model's joint angles.
+nlohmann::json true_pose_json(const Mechanism& m, rig::SimDevices& devices) {
+  const auto [t_s, angles] = devices.rig_state();
+  const Rotation q_thorax_humerus = forward_kinematics(m, angles);
+  const AnatomicalReadout a = anatomical_readout(q_thorax_humerus);
+  return {{"t_s", json::clean(t_s)},
+          {"q_thorax_humerus", json::rotation_json(q_thorax_humerus)},
+          {"isb", json::isb_json(a.isb)},
+          {"swing_spin", json::swing_spin_json(a.swing_spin)},
+          {"joints_deg",
+           {json::clean(rad_to_deg(angles[0])), json::clean(rad_to_deg(angles[1])),
+            json::clean(rad_to_deg(angles[2]))}}};
+}
+
+/// --mqtt: one sample of what is simulated, {"schema", "event": "sim",
+/// "t_s", "model": true pose, "student": true pose (with --student-arm)}.
+/// From the main loop (its 20 ms wakes: about 50 a second, or --mqtt-rate),
+/// never from the device thread.
+void publish_truth(CommandStation& station, const Mechanism& m, rig::SimDevices& model,
+                   rig::SimDevices* student) {
+  if (!station.active()) {
+    return;
+  }
+  nlohmann::json j = json::event_json("sim");
+  nlohmann::json pose = true_pose_json(m, model);
+  const double t_s = pose["t_s"].get<double>();
+  j["t_s"] = t_s;
+  j["model"] = std::move(pose);
+  if (student != nullptr) {
+    j["student"] = true_pose_json(m, *student);
+  }
+  station.sample(std::move(j), t_s);
+}
+
+/// The station's status says what is simulated.
+Status start_sim_station(CommandStation& station, const SimCmdOptions& o,
+                         const std::string& rig_path, const rig::SimDevicesOptions& used) {
+  return station.start(
+      o.mqtt, {{"rig", rig_path},
+               {"pace", used.pace},
+               {"student_arm",
+                o.student_arm.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.student_arm)}});
+}
+
 }  // namespace
 
 int run_sim(const SimCmdOptions& options) {
@@ -268,6 +319,12 @@ int run_sim(const SimCmdOptions& options) {
   Result<RigDescription> rig = rigfile::load_rig_file(rig_path);
   if (!rig) {
     return fail(rig.error().message, 1);
+  }
+  if (Status st = check_mqtt_options(options.mqtt); !st) {
+    return fail(st.error().message, rig::is_usage_error(st.error()) ? 2 : 1);
+  }
+  if (options.firmware && !options.mqtt.url.empty()) {
+    return fail("--mqtt goes without --firmware (the firmware bridge publishes nothing)", 2);
   }
   if (options.firmware && !options.student_arm.empty()) {
     return fail("--student-arm goes without --firmware (the student's arm has a Maestro)", 2);
@@ -340,6 +397,11 @@ int run_sim(const SimCmdOptions& options) {
     student_thread = std::thread(run_student_arm, std::cref(*rig), maestro, options.student_arm,
                                  options.student_speed_deg_s, std::cref(student_stop));
   }
+  CommandStation station("sim");
+  if (Status st = start_sim_station(station, options, rig_path, used); !st) {
+    return fail(st.error().message, rig::is_usage_error(st.error()) ? 2 : 1);
+  }
+  const Mechanism mechanism = mechanism_of(*rig);
   std::printf("Ctrl-C stops.\n");
   std::fflush(stdout);
 
@@ -350,7 +412,9 @@ int run_sim(const SimCmdOptions& options) {
   while (g_stop == 0) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const WallClock::time_point now = WallClock::now();
+    publish_truth(station, mechanism, *devices, student.get());
     if (std::optional<Error> e = devices->thread_error()) {
+      station.event("fault", devices->rig_state().first, {{"message", e->message}});
       std::fprintf(stderr, "swingspin sim: %s\n", e->message.c_str());
       status = 1;
       break;
@@ -381,6 +445,7 @@ int run_sim(const SimCmdOptions& options) {
                 " lost\n",
                 d.name.c_str(), c.bytes_to_device, c.bytes_from_device, corrupted, lost);
   }
+  station.finish();
   std::printf("swingspin sim: stopped\n");
   return status;
 }

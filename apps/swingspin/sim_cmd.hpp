@@ -13,6 +13,7 @@
 
 #include <string>
 
+#include "mqtt_options.hpp"
 #include "swingspin/rig/sim_devices.hpp"
 
 namespace CLI {
@@ -41,6 +42,11 @@ struct SimCmdOptions {
   std::string student_arm;
   /// The student arm's joint speed limit (deg/s, at most the rig's).
   double student_speed_deg_s = 90.0;
+  /// --mqtt URL --station NAME: publish what is simulated, the true poses
+  /// (the model's and, with --student-arm, the student's arm's: the
+  /// reference a mirror's tracking is judged against), from the devices'
+  /// own models, never through a driver (docs/MQTT.md).
+  MqttOptions mqtt;
 };
 
 /// Registers the `sim` subcommand on `app`, filling `options` when parsed;

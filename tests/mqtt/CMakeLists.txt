@@ -29,3 +29,11 @@ set_tests_properties(mqtt_mirror_e2e PROPERTIES TIMEOUT 300)
 add_test(NAME mqtt_station_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_station_e2e.sh $<TARGET_FILE:swingspin>)
 set_tests_properties(mqtt_station_e2e PROPERTIES TIMEOUT 300)
+
+# `demo --mqtt` and `sim --mqtt` read by mosquitto_sub; a bad --mqtt option
+# refused before any device is opened (drive, mirror, demo, sim); the broker
+# killed and restarted on the same port under a running sim.
+add_test(NAME mqtt_commands_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_commands_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(mqtt_commands_e2e PROPERTIES TIMEOUT 300)
