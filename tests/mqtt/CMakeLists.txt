@@ -37,3 +37,10 @@ add_test(NAME mqtt_commands_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_commands_e2e.sh $<TARGET_FILE:swingspin>
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(mqtt_commands_e2e PROPERTIES TIMEOUT 300)
+
+# TLS: a CA and the broker's certificate made with openssl at test time, a
+# mosquitto with a TLS listener; readout --mqtt mqtts:// --mqtt-ca gets its
+# samples through, a wrong CA (or none) is refused naming the CA.
+add_test(NAME mqtt_tls_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_tls_e2e.sh $<TARGET_FILE:swingspin>)
+set_tests_properties(mqtt_tls_e2e PROPERTIES TIMEOUT 300)

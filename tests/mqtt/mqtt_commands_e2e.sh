@@ -22,6 +22,8 @@
 set -uo pipefail
 # shellcheck source=tests/mqtt/e2e_lib.sh
 source "$(dirname "$0")/e2e_lib.sh"
+# jq -e for a check: its output would hide the check's own line.
+jq_quiet() { jq "$@" > /dev/null; }
 e2e_bin_repo "$@"
 e2e_start mqtt_commands_e2e
 add_user lab labpw 'topic readwrite swingspin/lab/#'
@@ -63,29 +65,29 @@ published=$(sed -n 's/.*station lab: \([0-9]*\) samples published.*/\1/p' "$tmp/
 all_samples() { (($(messages demo swingspin/lab/sample | wc -l) == published)); }
 check "every sample published arrived ($published)" until_true all_samples
 check "the samples are the readout's (schema 2, unit quaternions, a UTC time)" \
-  jq -s -e 'length > 10 and all(.[]; .schema == 2 and (.utc | test("Z$")) and
+  jq_quiet -s -e 'length > 10 and all(.[]; .schema == 2 and (.utc | test("Z$")) and
             has("isb") and has("swing_spin") and has("t_s") and
-            ((.q_thorax_humerus | map(. * .) | add) - 1 | fabs) < 1e-9)' "$tmp/demo_samples.jsonl" > /dev/null
+            ((.q_thorax_humerus | map(. * .) | add) - 1 | fabs) < 1e-9)' "$tmp/demo_samples.jsonl"
 # readout --json's keys, from the simulated sensor: a demo sample has no
 # other (but "utc"), and none of the sensor's own (the rig has no sensor).
 "$bin" readout --json --duration 0.2 > "$tmp/readout.jsonl" 2> /dev/null
 check "a demo sample's keys are a readout --json sample's (and utc)" \
-  jq -e -n --slurpfile d "$tmp/demo_samples.jsonl" --slurpfile r "$tmp/readout.jsonl" \
-  '(($d[0] | keys) - ($r[0] | keys) == ["utc"]) and ($d[0] | has("q_world_imu") | not)' > /dev/null
+  jq_quiet -e -n --slurpfile d "$tmp/demo_samples.jsonl" --slurpfile r "$tmp/readout.jsonl" \
+  '(($d[0] | keys) - ($r[0] | keys) == ["utc"]) and ($d[0] | has("q_world_imu") | not)'
 moves=$(jq -s '[.[] | select(.event == "step" or .event == "direct")] | length' "$tmp/demo.jsonl")
 # Each move of the sequence, the way back (no line of its own) and the direct move.
 check "a move and a reached event for each of the demo's $((moves + 1)) moves" \
-  jq -s -e --argjson n $((moves + 1)) \
+  jq_quiet -s -e --argjson n $((moves + 1)) \
   '([.[] | select(.event == "move")] | length) == $n and ([.[] | select(.event == "reached")] | length) == $n' \
-  "$tmp/demo_events.jsonl" > /dev/null
+  "$tmp/demo_events.jsonl"
 acked=$(sed -n 's/.*station lab: .* \([0-9]*\) events acknowledged.*/\1/p' "$tmp/demo.err")
 check "every event arrived, as many as the broker acknowledged ($acked)" \
   test "$(wc -l < "$tmp/demo_events.jsonl")" -eq "$acked"
 direct_q=$(jq -c 'select(.event == "direct") | .reached.q_thorax_humerus' "$tmp/demo.jsonl")
 check "the last pose reached is demo --json's direct move ($direct_q)" \
-  jq -s -e --argjson q "$direct_q" \
+  jq_quiet -s -e --argjson q "$direct_q" \
   '[.[] | select(.event == "reached")] | last | .q_thorax_humerus as $p |
-   [range(4) | ($p[.] - $q[.]) | fabs] | max < 1e-9' "$tmp/demo_events.jsonl" > /dev/null
+   [range(4) | ($p[.] - $q[.]) | fabs] | max < 1e-9' "$tmp/demo_events.jsonl"
 check "the demo's status said what it is" \
   bash -c "messages() { grep \"^\$2 \" \"$tmp/\$1.out\" | cut -d' ' -f2-; }; messages demo swingspin/lab/status | head -n 1 |
            jq -e '.state == \"online\" and .command == \"demo\" and .connects == 1' > /dev/null"

@@ -1,12 +1,74 @@
 #include "client.hpp"
 
+#include <map>
 #include <mutex>
 
 namespace swingspin::mqtt::detail {
 
+namespace {
+
+/// The clients whose TLS failures are watched (the library's log callback
+/// knows the client, not its TlsErrors).
+std::mutex g_watch_mu;                       // NOLINT: guards g_watched
+std::map<mosquitto*, TlsErrors*> g_watched;  // NOLINT
+
+void on_log(mosquitto* m, void* /*obj*/, int level, const char* line) {
+  if (level != MOSQ_LOG_ERR || line == nullptr) {
+    return;  // debug lines come with every packet, from any thread
+  }
+  TlsErrors* tls = nullptr;
+  {
+    const std::lock_guard lock(g_watch_mu);
+    const auto it = g_watched.find(m);
+    if (it != g_watched.end()) {
+      tls = it->second;
+    }
+  }
+  const std::string_view text(line);
+  if (tls != nullptr && (text.find("OpenSSL") != std::string_view::npos ||
+                         text.find("TLS") != std::string_view::npos ||
+                         text.find("certificate") != std::string_view::npos)) {
+    tls->record(text);
+  }
+}
+
+}  // namespace
+
+void TlsErrors::record(std::string_view line) {
+  {
+    const std::lock_guard lock(mu_);
+    if (first_.empty()) {
+      first_ = std::string(line);
+    }
+  }
+  failed_.store(true);
+  if (on_error_) {
+    on_error_();
+  }
+}
+
+void ClientDeleter::operator()(mosquitto* m) const noexcept {
+  {
+    const std::lock_guard lock(g_watch_mu);
+    g_watched.erase(m);
+  }
+  mosquitto_destroy(m);
+}
+
+Error tls_error(const BrokerAddress& broker, const std::string& ca_file, const TlsErrors& tls,
+                std::string_view option) {
+  return Error{
+      ErrorCode::device_config,
+      std::string(option) + " " + broker.url() + ": the TLS handshake failed (" + tls.first() +
+          "): the broker's certificate must be signed by the CA in " +
+          (ca_file.empty() ? std::string("the system's certificates (or give --mqtt-ca FILE)")
+                           : "--mqtt-ca " + ca_file) +
+          " and be made for the host " + broker.host};
+}
+
 Result<ClientPtr> make_client(const std::string& client_id, void* obj, const BrokerAddress& broker,
                               const std::optional<Credentials>& credentials,
-                              const std::string& ca_file) {
+                              const std::string& ca_file, TlsErrors* tls) {
   static std::once_flag once;
   std::call_once(once, [] { mosquitto_lib_init(); });
   ClientPtr m(mosquitto_new(client_id.c_str(), true, obj));
@@ -27,6 +89,11 @@ Result<ClientPtr> make_client(const std::string& client_id, void* obj, const Bro
                    "--mqtt-ca " + (ca_file.empty() ? std::string("(the system's CAs)") : ca_file) +
                        ": " + mosquitto_strerror(rc)};
     }
+  }
+  if (broker.tls && tls != nullptr) {
+    const std::lock_guard lock(g_watch_mu);
+    g_watched[m.get()] = tls;
+    mosquitto_log_callback_set(m.get(), &on_log);
   }
   mosquitto_reconnect_delay_set(m.get(), 1, 30, true);
   return m;

@@ -381,6 +381,7 @@ class RemoteSource final : public rig::SampleSource {
     self->queue_.push_back(Arrival{std::move(s).value(), arrived});
   }
 
+  detail::TlsErrors tls_;  ///< before the client: it outlives it
   detail::ClientPtr client_;
   std::string broker_;
   std::string station_;
@@ -415,12 +416,13 @@ Result<std::unique_ptr<rig::SampleSource>> RemoteSource::open(const RemoteSource
   s->sample_topic_ = station_topic(o.station, "sample");
   s->status_topic_ = station_topic(o.station, "status");
   auto client = detail::make_client("swingspin-from-" + o.station + "-" + std::to_string(getpid()),
-                                    s.get(), o.broker, o.credentials, o.ca_file);
+                                    s.get(), o.broker, o.credentials, o.ca_file, &s->tls_);
   if (!client) {
     return client.error();
   }
   s->client_ = std::move(client).value();
   mosquitto* m = s->client_.get();
+  s->tls_.on_error([p = s.get()] { p->cv_.notify_all(); });
   mosquitto_connect_v5_callback_set(m, &RemoteSource::on_connect);
   mosquitto_disconnect_v5_callback_set(m, &RemoteSource::on_disconnect);
   mosquitto_message_callback_set(m, &RemoteSource::on_message);
@@ -431,8 +433,13 @@ Result<std::unique_ptr<rig::SampleSource>> RemoteSource::open(const RemoteSource
   const int rc = mosquitto_connect_async(m, o.broker.host.c_str(), o.broker.port, 10);
   std::unique_lock lock(s->mu_);
   if (rc == MOSQ_ERR_SUCCESS) {
-    s->cv_.wait_for(lock, std::chrono::duration<double>(o.open_wait_s),
-                    [&] { return s->have_status_ || s->refused_rc_.has_value(); });
+    s->cv_.wait_for(lock, std::chrono::duration<double>(o.open_wait_s), [&] {
+      return s->have_status_ || s->refused_rc_.has_value() || s->tls_.failed();
+    });
+  }
+  if (!s->connected_ && s->tls_.failed()) {
+    lock.unlock();
+    return detail::tls_error(o.broker, o.ca_file, s->tls_, "--from " + o.station + ": --mqtt");
   }
   const std::string where = "station " + o.station + " on " + s->broker_;
   if (s->refused_rc_) {

@@ -49,6 +49,7 @@ struct Message {
 
 struct Station::Impl {
   StationOptions o;
+  detail::TlsErrors tls;  ///< before the client: it outlives it
   detail::ClientPtr client;
   mosquitto* m = nullptr;  ///< client.get()
   std::string status_topic;
@@ -229,8 +230,9 @@ Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options)
   s.sample_topic = station_topic(options.station, "sample");
   s.event_topic = station_topic(options.station, "event");
   const std::string url = options.broker.url();
-  auto client = detail::make_client("swingspin-" + options.station + "-" + std::to_string(getpid()),
-                                    &s, options.broker, options.credentials, options.ca_file);
+  auto client =
+      detail::make_client("swingspin-" + options.station + "-" + std::to_string(getpid()), &s,
+                          options.broker, options.credentials, options.ca_file, &s.tls);
   if (!client) {
     return client.error();
   }
@@ -239,6 +241,7 @@ Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options)
   const Message will = s.status_message("offline");
   mosquitto_will_set_v5(s.m, will.topic.c_str(), static_cast<int>(will.payload.size()),
                         will.payload.data(), 1, true, nullptr);
+  s.tls.on_error([&s] { s.cv.notify_all(); });
   mosquitto_connect_v5_callback_set(s.m, &Impl::on_connect);
   mosquitto_disconnect_v5_callback_set(s.m, &Impl::on_disconnect);
   mosquitto_publish_v5_callback_set(s.m, &Impl::on_publish);
@@ -251,8 +254,15 @@ Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options)
   {
     std::unique_lock lock(s.mu);
     if (rc == MOSQ_ERR_SUCCESS) {
-      s.cv.wait_for(lock, std::chrono::duration<double>(options.connect_wait_s),
-                    [&] { return s.stats.connected || s.refused_rc.has_value(); });
+      s.cv.wait_for(lock, std::chrono::duration<double>(options.connect_wait_s), [&] {
+        return s.stats.connected || s.refused_rc.has_value() || s.tls.failed();
+      });
+    }
+    if (!s.stats.connected && s.tls.failed()) {
+      lock.unlock();
+      mosquitto_disconnect(s.m);
+      mosquitto_loop_stop(s.m, true);
+      return detail::tls_error(options.broker, options.ca_file, s.tls);
     }
     if (s.refused_rc) {
       const std::string message = s.last_error;
