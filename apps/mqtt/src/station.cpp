@@ -147,7 +147,9 @@ struct Station::Impl {
     return std::any_of(acknowledged.begin(), acknowledged.end(),
                        [&](const auto& a) { return a.second == status_topic; });
   }
-  [[nodiscard]] Message status_message(const char* state) const {
+  /// `counts`: with "connects" and "samples_dropped" (not in the last
+  /// will, set once before the first connection).
+  [[nodiscard]] Message status_message(const char* state, bool counts = true) const {
     nlohmann::json j = o.info;
     j["schema"] = 2;
     j["station"] = o.station;
@@ -155,8 +157,10 @@ struct Station::Impl {
     j["utc"] = utc_now();
     // What was lost so far, for whoever watches the station: after a
     // reconnection, the samples dropped while the broker was away.
-    j["connects"] = stats.connects;
-    j["samples_dropped"] = stats.samples_dropped;
+    if (counts) {
+      j["connects"] = stats.connects;
+      j["samples_dropped"] = stats.samples_dropped;
+    }
     return Message{status_topic, j.dump(), 1, true};
   }
   /// Hands one message to the client library. True when it took it.
@@ -238,7 +242,7 @@ Result<std::unique_ptr<Station>> Station::connect(const StationOptions& options)
   }
   s.client = std::move(client).value();
   s.m = s.client.get();
-  const Message will = s.status_message("offline");
+  const Message will = s.status_message("offline", false);
   mosquitto_will_set_v5(s.m, will.topic.c_str(), static_cast<int>(will.payload.size()),
                         will.payload.data(), 1, true, nullptr);
   s.tls.on_error([&s] { s.cv.notify_all(); });
@@ -362,6 +366,11 @@ StationStats Station::stats() const {
 
 std::string Station::last_error() const {
   const std::lock_guard lock(impl_->mu);
+  if (impl_->last_error.empty() && impl_->tls.failed()) {
+    // A handshake that failed after connect() went on (the broker did not
+    // answer in time, then refused the certificate on a retry).
+    return detail::tls_error(impl_->o.broker, impl_->o.ca_file, impl_->tls).message;
+  }
   return impl_->last_error;
 }
 
