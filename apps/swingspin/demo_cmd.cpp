@@ -138,7 +138,8 @@ Status start_demo_station(CommandStation& station, const DemoOptions& o,
   return {};
 }
 
-/// A move's end as an event: the pose reached and the error, as drive's.
+/// A move's end as an event: the pose reached and the error, as drive's;
+/// a joint proven over its speed limit is a fault (the demo stops there).
 void publish_reached(CommandStation& station, const RigSession& s, const rig::PlannedMove& pm,
                      const Result<MoveResult>& m) {
   if (m) {
@@ -146,6 +147,9 @@ void publish_reached(CommandStation& station, const RigSession& s, const rig::Pl
                   {{"label", pm.move.label},
                    {"error_deg", rad_to_deg(m->error_rad)},
                    {"q_thorax_humerus", swingspin::json::rotation_json(m->reached)}});
+    if (!m->overspeed.empty()) {
+      station.event("fault", s.time_s(), {{"message", pm.move.where + ": " + m->overspeed}});
+    }
   }
 }
 
