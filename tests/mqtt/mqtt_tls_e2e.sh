@@ -8,6 +8,7 @@
 #    that arrives is one of the readout's own --json lines;
 #  - the wrong CA is refused: exit 1, the message names the CA file and the
 #    certificate check that failed, nothing published;
+#  - so is a reader of that station (--from) with the wrong CA;
 #  - without --mqtt-ca the system's CAs do not know the test's CA: refused
 #    the same way, saying so.
 #
@@ -90,6 +91,12 @@ check "the wrong CA: exit 1" test $? -eq 1
 check "the wrong CA: the message names the CA file" grep -q -- "--mqtt-ca $tmp/other.pem" "$tmp/wrong.err"
 check "the wrong CA: the message says the certificate check failed" \
   grep -q 'TLS handshake failed.*certificate verify failed' "$tmp/wrong.err"
+
+"$bin" readout --json --duration 0.5 --mqtt "$url" --mqtt-ca "$tmp/other.pem" --from lab \
+  --mqtt-credentials "$tmp/viewer.cred" > /dev/null 2> "$tmp/from.err"
+check "--from with the wrong CA: exit 1" test $? -eq 1
+check "--from with the wrong CA: the message names the CA file" \
+  grep -q -- "--from lab: --mqtt $url: the TLS handshake failed.*--mqtt-ca $tmp/other.pem" "$tmp/from.err"
 
 "$bin" readout --json --duration 0.5 --mqtt "$url" --station lab \
   --mqtt-credentials "$tmp/lab.cred" > /dev/null 2> "$tmp/system.err"
