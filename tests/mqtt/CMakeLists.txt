@@ -29,3 +29,18 @@ set_tests_properties(mqtt_mirror_e2e PROPERTIES TIMEOUT 300)
 add_test(NAME mqtt_station_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_station_e2e.sh $<TARGET_FILE:swingspin>)
 set_tests_properties(mqtt_station_e2e PROPERTIES TIMEOUT 300)
+
+# `demo --mqtt` and `sim --mqtt` read by mosquitto_sub; a bad --mqtt option
+# refused before any device is opened (drive, mirror, demo, sim); the broker
+# killed and restarted on the same port under a running sim.
+add_test(NAME mqtt_commands_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_commands_e2e.sh $<TARGET_FILE:swingspin>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(mqtt_commands_e2e PROPERTIES TIMEOUT 300)
+
+# TLS: a CA and the broker's certificate made with openssl at test time, a
+# mosquitto with a TLS listener; readout --mqtt mqtts:// --mqtt-ca gets its
+# samples through, a wrong CA (or none) is refused naming the CA.
+add_test(NAME mqtt_tls_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_tls_e2e.sh $<TARGET_FILE:swingspin>)
+set_tests_properties(mqtt_tls_e2e PROPERTIES TIMEOUT 300)
