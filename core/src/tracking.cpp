@@ -26,6 +26,10 @@ constexpr double kMaxDamping = 0.3;
 constexpr double kDampedReach_rad = 0.35;
 /// Damped steps per sample (from the previous solution).
 constexpr int kDampedIterations = 2;
+/// The target's distance from the singular pose (sine of the angle
+/// between the moved third axis and the first) below which its direction
+/// is taken as noise: the aligned joints keep their place (sin 2 deg).
+constexpr double kFamilyStartSin = 0.03489949670250097;
 /// Descent from the previous clamped pose: first step and work bound.
 constexpr double kClampStep_rad = 0.05;
 constexpr int kClampBudget = 60;
@@ -84,6 +88,32 @@ JointAngles damped_steps(const RigDescription& rig, const Mechanism& m, const Ro
   return a;
 }
 
+/// The share of the way to the closed form's aligned joints a near-singular
+/// sample turns them along the singular family: 0 while the target is
+/// within kFamilyStartSin of the singular pose (its direction there is
+/// noise), 1 at kNearSingularSin (where the closed form takes over).
+double family_share(double sigma) noexcept {
+  return std::clamp((sigma - kFamilyStartSin) / (kNearSingularSin - kFamilyStartSin), 0.0, 1.0);
+}
+
+/// Turns joints 1 and 3 of `a` together along the singular family (the
+/// motion that leaves the pose at the singular pose itself unchanged: the
+/// third joint against the first when their axes are parallel there, with
+/// it when antiparallel) by family_share(sigma) of the way from `a`'s
+/// first joint to `closed`'s, within both joints' limits.
+void turn_along_family(const RigDescription& rig, const JointAngles& closed, double sigma,
+                       bool parallel, JointAngles& a) noexcept {
+  const double k3 = parallel ? -1.0 : 1.0;
+  double turn = family_share(sigma) * (closed[0] - a[0]);
+  // Within joint 1's limits (closed[0] is) and joint 3's.
+  const double lo3 = (rig.joints[2].min_rad - a[2]) * k3;
+  const double hi3 = (rig.joints[2].max_rad - a[2]) * k3;
+  turn = std::clamp(turn, std::min(lo3, hi3), std::max(lo3, hi3));
+  a[0] += turn;
+  a[2] += k3 * turn;
+  a = clamp_all(rig, a);
+}
+
 }  // namespace
 
 TrackIk track_ik(const RigDescription& rig, const Mechanism& m, const Rotation& target,
@@ -115,10 +145,13 @@ TrackIk track_ik(const RigDescription& rig, const Mechanism& m, const Rotation& 
     // A target near a singular pose, a small step from the previous one:
     // the damped step instead of the closed form's turn of the aligned
     // joints.
-    const double sigma_solution = singular_measure(jacobian(m, best.angles));
-    const JointAngles from = clamp_all(rig, previous_rad);
+    const Eigen::Matrix3d j_solution = jacobian(m, best.angles);
+    const double sigma_solution = singular_measure(j_solution);
+    JointAngles from = clamp_all(rig, previous_rad);
     if (sigma_solution < kNearSingularSin &&
         forward_kinematics(m, from).angular_distance_rad(target) < kDampedReach_rad) {
+      turn_along_family(rig, best.angles, sigma_solution,
+                        j_solution.col(2).dot(j_solution.col(0)) >= 0.0, from);
       const JointAngles a = damped_steps(rig, m, target, from);
       out.angles_rad = a;
       out.damped = true;

@@ -294,6 +294,112 @@ TEST(TrackIk, AwayFromSingularPosesTheSolutionIsExact) {
   EXPECT_LT(forward_kinematics(m, ik.angles_rad).angular_distance_rad(target), 1e-9);
 }
 
+/// The student's forward flexion from hanging: a pure swing about the
+/// thorax's lateral axis, at rest for 0.5 s, then up at 90 deg/s (reached
+/// in 0.1 s, a smooth start) to 90 deg. The angle in deg.
+double flexion_deg(double t_s) {
+  const double t = std::max(t_s - 0.5, 0.0);
+  const double ramp = 0.1;
+  const double a_deg = t < ramp ? 0.5 * 90.0 * t * t / ramp : 90.0 * (t - 0.5 * ramp);
+  return std::min(a_deg, 90.0);
+}
+
+Rotation flexion_from_hanging(double t_s) {
+  return Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitZ(), flexion_deg(t_s) * kDeg);
+}
+
+/// How far a joint has turned `t_s` after it set off from rest towards a
+/// turn of `total_rad`, at its speed and acceleration limits (bang-bang).
+double bang_bang_rad(double t_s, double total_rad, double vmax, double amax) {
+  if (t_s <= 0.0) {
+    return 0.0;
+  }
+  const double t_acc = std::min(vmax / amax, std::sqrt(total_rad / amax));
+  const double v_peak = amax * t_acc;
+  const double cruise = std::max(total_rad - v_peak * t_acc, 0.0) / vmax;
+  const double t_end = 2.0 * t_acc + cruise;
+  if (t_s >= t_end) {
+    return total_rad;
+  }
+  if (t_s <= t_acc) {
+    return 0.5 * amax * t_s * t_s;
+  }
+  if (t_s <= t_acc + cruise) {
+    return 0.5 * v_peak * t_acc + v_peak * (t_s - t_acc);
+  }
+  const double left = t_end - t_s;
+  return total_rad - 0.5 * amax * left * left;
+}
+
+// The gimbal's singular family at hanging (issue 15): from its home (plane
+// of elevation 0) a forward flexion needs joint 1 at 90 deg and joint 3 at
+// -90 deg. The model must turn them along the family early, while the arm
+// is near hanging where the turn costs least, not hold them until the arm
+// is 10 deg up and then turn both by 90 deg at once (it then lagged the
+// arm by 23 deg). The reference, independent of the IK: the best any model
+// with these joint limits can do, turning joint 1 (and 3 with it) at its
+// limits from the moment the arm is 2 deg up (before, its direction is
+// noise) and elevating exactly as the arm: the angle between the arm's
+// swing and the same swing about an axis turned by what is left of joint
+// 1's turn. The model may exceed it by the servos' 20 ms lag at 90 deg/s
+// and a few ticks (3 deg), never by a late, sudden turn.
+TEST(Mirror, AFlexionFromHangingTurnsTheAlignedJointsEarlyAndStaysNearTheArm) {
+  const RigDescription rig = hobby_gimbal();
+  const Mechanism m = mechanism_of(rig);
+  auto session = simulated_session(rig, 100.0);
+  ASSERT_NE(session, nullptr);
+  Mirror mirror(*session, MirrorOptions{});
+  LimitCheck limits{rig, 0.01, {}};
+  const JointSpec& j1 = rig.joints[0];
+  double t_off = -1.0;  // when the arm is 2 deg up
+  double max_error = 0.0;
+  double max_reference = 0.0;
+  double arm_deg_when_joint1_turned = -1.0;
+  for (int k = 0; k < 250; ++k) {
+    const double t = session->time_s();
+    const Rotation q = flexion_from_hanging(t);
+    ASSERT_TRUE(solve_ik_within_limits(rig, q, JointAngles{}).has_value()) << "t " << t;
+    mirror.on_sample(q, t, false);
+    mirror.tick();
+    limits.record(*session);
+    const double now = session->time_s();
+    const Rotation arm = flexion_from_hanging(now);
+    const JointAngles joints = actual_joints(*session);
+    max_error = std::max(max_error, forward_kinematics(m, joints).angular_distance_rad(arm));
+    if (t_off < 0.0 && flexion_deg(now) >= 2.0) {
+      t_off = now;
+    }
+    if (arm_deg_when_joint1_turned < 0.0 && joints[0] > 5.0 * kDeg) {
+      arm_deg_when_joint1_turned = flexion_deg(now);
+    }
+    if (t_off >= 0.0) {
+      const double left = 90.0 * kDeg - bang_bang_rad(now - t_off, 90.0 * kDeg, j1.max_speed_rad_s,
+                                                      j1.max_accel_rad_s2);
+      const Eigen::Vector3d axis =
+          Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitY(), left) * Eigen::Vector3d::UnitZ();
+      const Rotation best = Rotation::from_unit_axis_angle(axis, flexion_deg(now) * kDeg);
+      max_reference = std::max(max_reference, best.angular_distance_rad(arm));
+    }
+  }
+  figure("mirror_flexion_from_hanging_max_error_deg", max_error / kDeg, "deg");
+  figure("mirror_flexion_from_hanging_reference_deg", max_reference / kDeg, "deg");
+  figure("mirror_flexion_joint1_turned_5deg_at_arm_deg", arm_deg_when_joint1_turned, "deg");
+  limits.expect_within();
+  // The reference means something: the ideal turn still lags the arm.
+  EXPECT_GT(max_reference, 5.0 * kDeg);
+  EXPECT_LE(max_error, max_reference + 3.0 * kDeg);
+  // Joint 1 is on its way while the arm is still near hanging: 5 deg of
+  // the ideal turn take 50 ms from 2 deg up, the arm is then 6 deg up, and
+  // the servos' lag adds 2 deg, the ticks 1 (the late turn: 18 deg).
+  EXPECT_GT(arm_deg_when_joint1_turned, 0.0);
+  EXPECT_LE(arm_deg_when_joint1_turned, 10.0);
+  // And it ends in the flexion's plane, joint 3 against it (no spin).
+  const JointAngles end = actual_joints(*session);
+  EXPECT_NEAR(end[0], 90.0 * kDeg, 1.0 * kDeg);
+  EXPECT_NEAR(end[1], -90.0 * kDeg, 1.0 * kDeg);
+  EXPECT_NEAR(end[2], -90.0 * kDeg, 1.0 * kDeg);
+}
+
 /// Runs `ticks` ticks feeding `target(t)` at every tick (nullopt: no sample).
 template <class Target>
 void run(RigSession& s, Mirror& mirror, LimitCheck& limits, int ticks, Target&& target,

@@ -15,7 +15,16 @@
 //    J. Dyn. Sys. Meas. Control 108(3), 1986; the damping grows as the
 //    pose nears the singularity), which uses the singular family's freedom
 //    to stay close to the current joints and accepts a small orientation
-//    error there instead (reported as distance_rad). Out of reach, the
+//    error there instead (reported as distance_rad). The family's freedom
+//    also serves the other way: once the target is clearly off the
+//    singular pose (more than 2 deg: below, its direction is taken as
+//    noise), the step first turns the aligned joints together along the
+//    family (the motion that leaves the singular pose itself unchanged)
+//    by a share of the way to the closed form's, the share growing from 0
+//    at 2 deg to 1 at 10 deg; so a movement that leaves the singular pose
+//    in a new plane (a flexion from hanging with the model's plane of
+//    elevation at 0) turns them early, while the turn costs least, instead
+//    of all at once at 10 deg. Out of reach, the
 //    nearest reachable pose: a bounded projected descent from the previous
 //    solution (so a clamped target slides along the limits, continuously)
 //    and from the clamped closed-form solutions.
