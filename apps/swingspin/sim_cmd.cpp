@@ -25,6 +25,7 @@
 #include "swingspin/rig/session.hpp"
 #include "swingspin/rig/sim_devices.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
+#include "track_report.hpp"
 
 namespace swingspin::app {
 namespace {
@@ -32,6 +33,12 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;  // NOLINT: set by the signal handler
 std::atomic<bool> g_stop_flag{false};   // NOLINT: the same, for the firmware board
 static_assert(std::atomic<bool>::is_always_lock_free);
+
+volatile std::sig_atomic_t g_track_report = 0;  // NOLINT: set by SIGUSR1
+
+extern "C" void on_sim_report(int /*signal*/) {
+  g_track_report = 1;
+}
 
 extern "C" void on_sim_stop(int /*signal*/) {
   g_stop = 1;
@@ -127,6 +134,45 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
   return rig::serve_firmware(rig, board, g_stop_flag, std::cout, std::cerr);
 }
 
+void add_track_report_option(CLI::App& sim, SimCmdOptions& options) {
+  sim.add_option("--track-report", options.track_report_path,
+                 "With --student-arm: how well the model follows the student, from both arms' "
+                 "true poses (rms error and lag over the time its servos are driven, after the "
+                 "first second), written to this file as JSON on SIGUSR1 and at the end");
+}
+
+/// --track-report: samples both arms' true poses from here on (nullptr
+/// without the option); SIGUSR1 asks for the file.
+std::unique_ptr<TrackRecorder> start_track_report(const SimCmdOptions& options,
+                                                  const RigDescription& rig, rig::SimDevices& model,
+                                                  rig::SimDevices& student) {
+  if (options.track_report_path.empty()) {
+    return nullptr;
+  }
+  g_track_report = 0;
+  struct sigaction action {};
+  action.sa_handler = on_sim_report;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGUSR1, &action, nullptr);
+  std::printf("The tracking figures (SIGUSR1, and at the end): %s\n",
+              options.track_report_path.c_str());
+  return std::make_unique<TrackRecorder>(mechanism_of(rig), model, student);
+}
+
+/// Writes the report when SIGUSR1 asked for it, or `always` (the end).
+void write_track_report(const SimCmdOptions& options, const TrackRecorder* recorder, bool always) {
+  if (recorder == nullptr || (!always && g_track_report == 0)) {
+    return;
+  }
+  g_track_report = 0;
+  const std::vector<TrackPoseSample> samples = recorder->samples();
+  const std::string error = write_report_file(
+      options.track_report_path, track_report_json(track_figures(samples), samples.size()));
+  if (!error.empty()) {
+    std::fprintf(stderr, "swingspin sim: --track-report: %s\n", error.c_str());
+  }
+}
+
 }  // namespace
 
 CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
@@ -197,6 +243,7 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
                   "The student arm's joint speed limit")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1000.0));
+  add_track_report_option(*sim, options);
   sim->add_flag("--firmware", options.firmware,
                 "Serve the firmware bridge instead: the real firmware image on a simulated AVR "
                 "board with an MPU-6050 (a bridge_pwm rig, e.g. the default gimbal)");
@@ -272,6 +319,9 @@ int run_sim(const SimCmdOptions& options) {
   if (options.firmware && !options.student_arm.empty()) {
     return fail("--student-arm goes without --firmware (the student's arm has a Maestro)", 2);
   }
+  if (!options.track_report_path.empty() && options.student_arm.empty()) {
+    return fail("--track-report goes with --student-arm (it compares the two arms)", 2);
+  }
   if (options.firmware) {
     return run_firmware(*rig, rig_path, options);
   }
@@ -312,6 +362,7 @@ int run_sim(const SimCmdOptions& options) {
   std::unique_ptr<rig::SimDevices> student;
   std::atomic<bool> student_stop{false};
   std::thread student_thread;
+  std::unique_ptr<TrackRecorder> track_recorder;
   if (!options.student_arm.empty()) {
     rig::SimDevicesOptions sso = used;
     sso.link_dir = used.link_dir + "/student";
@@ -339,6 +390,7 @@ int run_sim(const SimCmdOptions& options) {
                 devices->path(devices->devices().front().id).c_str());
     student_thread = std::thread(run_student_arm, std::cref(*rig), maestro, options.student_arm,
                                  options.student_speed_deg_s, std::cref(student_stop));
+    track_recorder = start_track_report(options, *rig, *devices, *student);
   }
   std::printf("Ctrl-C stops.\n");
   std::fflush(stdout);
@@ -355,6 +407,7 @@ int run_sim(const SimCmdOptions& options) {
       status = 1;
       break;
     }
+    write_track_report(options, track_recorder.get(), false);
     if (options.status_period_s > 0.0 && now >= next_status) {
       print_status(*devices);
       next_status = now + std::chrono::duration_cast<WallClock::duration>(
@@ -364,6 +417,10 @@ int run_sim(const SimCmdOptions& options) {
         std::chrono::duration<double>(now - start).count() >= options.duration_s) {
       break;
     }
+  }
+  if (track_recorder) {
+    track_recorder->stop();
+    write_track_report(options, track_recorder.get(), true);
   }
   student_stop.store(true);
   if (student_thread.joinable()) {

@@ -41,6 +41,10 @@ struct SimCmdOptions {
   std::string student_arm;
   /// The student arm's joint speed limit (deg/s, at most the rig's).
   double student_speed_deg_s = 90.0;
+  /// --track-report FILE (with --student-arm): the tracking figures from
+  /// both arms' true poses (track_report.hpp), written to FILE as one JSON
+  /// object on SIGUSR1 and at the end.
+  std::string track_report_path;
 };
 
 /// Registers the `sim` subcommand on `app`, filling `options` when parsed;

@@ -23,7 +23,8 @@ swingspin_gtest(readout_cli_tests
   keep_files_test.cpp
   readout_cmd_test.cpp
   readout_loop_test.cpp
-  readout_view_test.cpp)
+  readout_view_test.cpp
+  track_report_test.cpp)
 target_link_libraries(readout_cli_tests PRIVATE swingspin::cli)
 target_compile_definitions(readout_cli_tests PRIVATE SWINGSPIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

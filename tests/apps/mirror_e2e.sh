@@ -3,9 +3,10 @@
 # runs it: in process (the simulated student arm and the simulated model),
 # and over pseudo-terminals (`swingspin sim --student-arm`: a student's arm
 # moving by itself with its own BNO055, and the model's Maestro, through the
-# real drivers, with the mirror command sim prints). The figures are
-# asserted in simulated time by tests/rig/mirror_test.cpp; here the command
-# line, the JSON lines, the states and the exit statuses.
+# real drivers, with the mirror command sim prints). The in-process figures
+# are asserted in simulated time by tests/rig/mirror_test.cpp; here the
+# command line, the JSON lines, the states, the exit statuses, and the
+# tracking figures over the ptys from the sim's `--track-report`.
 #
 #   bash tests/apps/mirror_e2e.sh /path/to/swingspin /path/to/repo
 #
@@ -39,15 +40,20 @@ check "a rate out of range is a usage error (2)" test $? -eq 2
 check "a missing rig file fails (1), naming it" \
   bash -c "test $? -eq 1 && grep -q none.toml '$tmp/norig.err'"
 
+"$bin" sim --rig "$rig_maestro" --track-report "$tmp/none.json" --duration 1 > /dev/null 2> "$tmp/track_usage.err"
+check "sim --track-report without --student-arm is a usage error (2)" \
+  bash -c "test $? -eq 2 && grep -q -- --student-arm '$tmp/track_usage.err'"
+
 # --- over pseudo-terminals: sim --student-arm, and the mirror command it prints ----------
 "$bin" sim --rig "$rig_maestro" --student-arm circumduction --link-dir "$tmp/sim" \
-  --duration 600 > "$tmp/sim.out" 2>&1 &
-pids+=($!)
+  --track-report "$tmp/track.json" --duration 600 > "$tmp/sim.out" 2>&1 &
+sim_pid=$!
+pids+=("$sim_pid")
 if wait_until 60 grep -q '^  swingspin mirror ' "$tmp/sim.out"; then
   read -r -a printed < <(grep '^  swingspin mirror ' "$tmp/sim.out")
   check "sim prints the mirror command for its student's BNO055 and the model's Maestro" \
     bash -c "[[ '${printed[*]}' == *'--port $tmp/sim/student/bno055'* && '${printed[*]}' == *'--servo-port $tmp/sim/maestro'* ]]"
-  timeout 120 "$bin" mirror "${printed[@]:2}" --duration 6 --json > "$tmp/pty.jsonl" 2> "$tmp/pty.err"
+  timeout 120 "$bin" mirror "${printed[@]:2}" --duration 12 --json > "$tmp/pty.jsonl" 2> "$tmp/pty.err"
   status=$?
   check "over ptys: exit status 0 after --duration" test "$status" -eq 0
   check "over ptys: the student is the BNO055, the model the Maestro" \
@@ -56,6 +62,29 @@ if wait_until 60 grep -q '^  swingspin mirror ' "$tmp/sim.out"; then
     bash -c "tail -n 1 '$tmp/pty.jsonl' | jq -e '.event == \"summary\" and .samples > 100' > /dev/null && jq -s -e '[.[] | select(.event == \"mirror\" and .state == \"following\")] | length > 10' '$tmp/pty.jsonl' > /dev/null"
   check "over ptys: the student's arm moves by itself (raised 50 deg or more)" \
     bash -c "jq -s -e '[.[] | select(.event == \"mirror\" and .student != null) | .student.isb.elevation_deg] | max >= 50' '$tmp/pty.jsonl' > /dev/null"
+  # The tracking figures from both arms' true poses, which only the sim
+  # knows: asked for once the mirror has ended (the window is the time the
+  # model's Maestro was driven, after its first second). In process, with
+  # ideal samples, tests/rig/mirror_test.cpp measures rms 2.45 deg and lag
+  # 26 ms (bounds 3 deg, 100 ms); over the ptys the BNO055's output period,
+  # its reads over the line and the mirror's tick add about 25 ms of lag
+  # (measured: rms 3.4 to 3.9 deg, lag 49 to 59 ms, rms 1.8 deg once the
+  # lag is taken out; docs/MIRROR.md). Asserted: the issue's bounds times
+  # 1.5 for the rms error (4.5 deg), the issue's own 100 ms for the lag,
+  # and the path's shape (rms after the lag within 1.5x of the 1.8 deg).
+  kill -USR1 "$sim_pid"
+  if wait_until 30 test -s "$tmp/track.json"; then
+    check "over ptys: the sim reports the model following (true poses, 10 s or more)" \
+      bash -c "jq -e '.following and .samples >= 900' '$tmp/track.json' > /dev/null"
+    check "over ptys: rms tracking error <= 4.5 deg ($(jq -r '.rms_error_deg' "$tmp/track.json"))" \
+      bash -c "jq -e '.rms_error_deg <= 4.5' '$tmp/track.json' > /dev/null"
+    check "over ptys: lag <= 100 ms ($(jq -r '.lag_s' "$tmp/track.json") s)" \
+      bash -c "jq -e '.lag_s <= 0.100' '$tmp/track.json' > /dev/null"
+    check "over ptys: the model's path has the student's shape (rms after the lag <= 2.7 deg)" \
+      bash -c "jq -e '.rms_error_at_lag_deg <= 2.7' '$tmp/track.json' > /dev/null"
+  else
+    check "the sim wrote the tracking report on SIGUSR1" false
+  fi
 else
   check "the simulated devices printed the mirror command" false
 fi
