@@ -27,6 +27,7 @@ add_library(swingspin_rig STATIC
   src/sim_devices.cpp
   src/simulated_source.cpp
   src/source.cpp
+  src/paired_source.cpp
   src/source_options.cpp
   src/text.cpp)
 add_library(swingspin::rig ALIAS swingspin_rig)

@@ -102,6 +102,9 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
   unused_if(options.devices.maestro_channels != 0, "--maestro-channels");
   unused_if(options.devices.baud != 0, "--baud");
   unused_if(options.devices.typical_imu, "--typical-imu");
+  unused_if(options.devices.sternum_sensor, "--sternum-sensor");
+  unused_if(options.devices.trunk_lean_deg != 0.0 || options.devices.trunk_turn_deg != 0.0,
+            "--trunk-lean-deg/--trunk-turn-deg");
   if (!unused.empty()) {
     std::string names = unused[0];
     for (std::size_t i = 1; i < unused.size(); ++i) {
@@ -132,6 +135,36 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
   }
   std::fflush(stdout);
   return rig::serve_firmware(rig, board, g_stop_flag, std::cout, std::cerr);
+}
+
+void add_sternum_options(CLI::App& sim, SimCmdOptions& options) {
+  sim.add_flag("--sternum-sensor", options.devices.sternum_sensor,
+               "A second BNO055, on the sternum (link LINK_DIR/sternum_bno055), for "
+               "`readout --port ... --sternum-port ...`");
+  sim.add_option("--trunk-lean-deg", options.devices.trunk_lean_deg,
+                 "The trunk leans forward by this much (both sensors see it; the "
+                 "humerothoracic angles do not change)")
+      ->check(CLI::Range(-90.0, 90.0));
+  sim.add_option("--trunk-turn-deg", options.devices.trunk_turn_deg,
+                 "The trunk is turned about the vertical by this much (after the lean)")
+      ->check(CLI::Range(-180.0, 180.0));
+}
+
+/// With --sternum-sensor: the readout line for the two BNO055s.
+void print_two_sensor_readout(const std::string& rig_path, rig::SimDevices& devices) {
+  std::string humerus;
+  std::string sternum;
+  for (const rig::ServedDevice& d : devices.devices()) {
+    if (d.name == "bno055") {
+      humerus = devices.path(d.id);
+    } else if (d.name == "bno055_sternum") {
+      sternum = devices.path(d.id);
+    }
+  }
+  if (!humerus.empty() && !sternum.empty()) {
+    std::printf("  swingspin readout --rig %s --port %s --sternum-port %s\n", rig_path.c_str(),
+                humerus.c_str(), sternum.c_str());
+  }
 }
 
 void add_track_report_option(CLI::App& sim, SimCmdOptions& options) {
@@ -244,6 +277,7 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1000.0));
   add_track_report_option(*sim, options);
+  add_sternum_options(*sim, options);
   sim->add_flag("--firmware", options.firmware,
                 "Serve the firmware bridge instead: the real firmware image on a simulated AVR "
                 "board with an MPU-6050 (a bridge_pwm rig, e.g. the default gimbal)");
@@ -352,6 +386,7 @@ int run_sim(const SimCmdOptions& options) {
   }
   std::printf("In another terminal:\n  swingspin drive --rig %s --port %s --isb 0 90 0\n",
               rig_path.c_str(), devices->path(devices->devices().front().id).c_str());
+  print_two_sensor_readout(rig_path, *devices);
   if (std::any_of(rig->joints.begin(), rig->joints.end(),
                   [](const JointSpec& j) { return j.servo.bus == BusKind::bridge_pwm; })) {
     std::printf(
@@ -367,6 +402,9 @@ int run_sim(const SimCmdOptions& options) {
     rig::SimDevicesOptions sso = used;
     sso.link_dir = used.link_dir + "/student";
     sso.sensor = "bno055";
+    sso.sternum_sensor = false;  // the student's own trunk stands (one sensor)
+    sso.trunk_lean_deg = 0.0;
+    sso.trunk_turn_deg = 0.0;
     sso.seed = used.seed + 1;
     std::optional<rig::SimDevicesError> student_error;
     student = rig::SimDevices::start(*rig, rig_path, sso, student_error);

@@ -28,6 +28,16 @@ void add_source_options(CLI::App* sub, rig::SourceOptions& o, bool calibrating) 
                       "Read a HID orientation sensor: /dev/hidrawN, or without a path the first "
                       "one found")
           ->expected(0, 1);
+  sub->add_option("--sternum-port", o.sternum_port,
+                  "A second BNO055, on the sternum, on this serial port: the readout then uses "
+                  "the two sensors' relative orientation, so the humerothoracic angles stay "
+                  "right when the trunk moves (with the humerus sensor on --port, --hid or "
+                  "--hardware)");
+  CLI::Option* sternum_hid =
+      sub->add_option("--sternum-hid", o.sternum_hid_arg,
+                      "A second sensor, on the sternum: a HID orientation sensor (/dev/hidrawN, "
+                      "or without a path the first one found)")
+          ->expected(0, 1);
   sub->add_option("--world-up", o.world_up,
                   "The axis of the sensor's world that points up: y, z or auto (y for the "
                   "simulated rig and the bridge; z for a BNO055, real or `swingspin sim`'s, and "
@@ -99,9 +109,12 @@ void add_source_options(CLI::App* sub, rig::SourceOptions& o, bool calibrating) 
                     ->check(CLI::Range(1.0, 1000.0)));
   sim.push_back(sub->add_option("--seed", o.sim.seed, "Simulated rig: seed of the sensor noise")
                     ->capture_default_str());
-  sub->parse_complete_callback([&o, hid, save, sim]() {
+  sub->parse_complete_callback([&o, hid, sternum_hid, save, sim]() {
     if (hid->count() > 0) {
       o.hid = o.hid_arg;
+    }
+    if (sternum_hid->count() > 0) {
+      o.sternum_hid = o.sternum_hid_arg;
     }
     if (save->count() > 0) {
       o.save_bno055_profile = o.save_profile_arg;

@@ -11,6 +11,7 @@
 #include <system_error>
 #include <thread>
 
+#include "swingspin/core/angles.hpp"
 #include "swingspin/drivers/rt_loop.hpp"
 #include "swingspin/rig/data.hpp"
 #include "swingspin/rigfile/devices.hpp"
@@ -101,6 +102,25 @@ Status make_link_dir(const std::string& path, bool& made) {
 
 struct SimDevices::LinkDir : LinkFolder {};
 
+namespace {
+
+/// The trunk's orientation in the world (SimDevicesOptions), for both
+/// sensors, and the sternum sensor when asked for.
+void set_trunk(const SimDevicesOptions& options, sim::SimConfig& config) {
+  const Rotation q_world_thorax =
+      Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitY(), deg_to_rad(options.trunk_turn_deg)) *
+      Rotation::from_unit_axis_angle(Eigen::Vector3d::UnitZ(), -deg_to_rad(options.trunk_lean_deg));
+  config.imu.q_world_thorax = q_world_thorax;
+  if (options.sternum_sensor) {
+    sim::SimImuConfig thorax = config.imu;
+    thorax.seed = config.imu.seed + 1;
+    thorax.q_mount_error = Rotation::identity();
+    config.thorax_imu = thorax;
+  }
+}
+
+}  // namespace
+
 std::unique_ptr<SimDevices> SimDevices::start(const RigDescription& rig,
                                               const std::string& rig_path,
                                               const SimDevicesOptions& given,
@@ -144,6 +164,7 @@ std::unique_ptr<SimDevices> SimDevices::start(const RigDescription& rig,
   } else {
     sim_config.imu.seed = options.seed;
   }
+  set_trunk(options, sim_config);
   Result<std::unique_ptr<sim::SimRig>> sim_rig = sim::SimRig::create(rig, sim_config);
   if (!sim_rig) {
     return fail(sim_rig.error(), false);
@@ -227,6 +248,22 @@ std::unique_ptr<SimDevices> SimDevices::start(const RigDescription& rig,
     }
     d->devices_.push_back(
         ServedDevice{*id, "bno055", "Bosch BNO055 on its UART, 115200 baud, on the humerus"});
+  }
+  if (options.sternum_sensor) {
+    if (sensor != "bno055") {
+      return fail(Error{ErrorCode::out_of_range,
+                        "--sternum-sensor goes with the humerus's BNO055 (not --sensor none)"},
+                  true);
+    }
+    sim::wire::Bno055DeviceConfig config;
+    config.seed = options.seed + 1;
+    auto device = std::make_unique<sim::wire::Bno055Device>(*server.rig().thorax_imu(), config);
+    auto id = server.add_device(std::move(device), d->dir_->path + "/sternum_bno055");
+    if (!id) {
+      return fail(id.error(), false);
+    }
+    d->devices_.push_back(ServedDevice{*id, "bno055_sternum",
+                                       "Bosch BNO055 on its UART, 115200 baud, on the sternum"});
   }
 
   sim::wire::LinkFaults faults;

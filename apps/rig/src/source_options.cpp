@@ -8,6 +8,7 @@
 #include "swingspin/rig/bridge_source.hpp"
 #include "swingspin/rig/device_source.hpp"
 #include "swingspin/rig/hid_source.hpp"
+#include "swingspin/rig/paired_source.hpp"
 #include "swingspin/rigfile/devices.hpp"
 
 namespace swingspin::rig {
@@ -29,6 +30,24 @@ std::string conflicting_source_options(const SourceOptions& options) {
       names += (i + 1 == given.size() ? " and " : ", ") + given[i];
     }
     return names + " name " + (given.size() == 2 ? "two" : "three") + " sensors: give one";
+  }
+  const bool sternum = !options.sternum_port.empty() || options.sternum_hid.has_value();
+  if (!options.sternum_port.empty() && options.sternum_hid) {
+    return "--sternum-port and --sternum-hid name two sternum sensors: give one";
+  }
+  if (sternum && !options.bridge_port.empty()) {
+    return "--sternum-port / --sternum-hid go with a humerus sensor on --port or --hid (the "
+           "bridge's IMU is fused in a Y-up world of its own)";
+  }
+  if (sternum && given.empty() && !options.hardware) {
+    return "--sternum-port / --sternum-hid need the humerus sensor on --port, --hid or "
+           "--hardware (the simulated rig has --two-sensors)";
+  }
+  if (options.hid && options.sternum_hid && *options.hid == *options.sternum_hid) {
+    return "--hid and --sternum-hid name the same HID sensor: give both their paths";
+  }
+  if (!options.sternum_port.empty() && options.sternum_port == options.port) {
+    return "--sternum-port: " + options.sternum_port + " is the humerus sensor's --port too";
   }
   if ((!given.empty() || options.hardware) && options.sim_options_given) {
     return "the simulated rig's options (--motion, --two-sensors, --raw, --typical-errors, "
@@ -204,6 +223,26 @@ Result<ResolvedSourceOptions> resolve_source_options(const SourceOptions& cli,
   return r;
 }
 
+namespace {
+
+/// The humerus source paired with the sternum sensor the options name (a
+/// BNO055 with the humerus's baud and mode but its own chip's placement
+/// and no profile: those are the humerus chip's).
+Result<std::unique_ptr<SampleSource>> open_sternum(std::unique_ptr<SampleSource> humerus,
+                                                   const SourceOptions& options,
+                                                   DeviceSourceOptions device) {
+  device.bno055_placement.clear();
+  device.bno055_profile.clear();
+  auto sternum = !options.sternum_port.empty() ? open_bno055_source(options.sternum_port, device)
+                                               : open_hid_source(*options.sternum_hid, device);
+  if (!sternum) {
+    return Error{sternum.error().code, "the sternum sensor: " + sternum.error().message};
+  }
+  return pair_with_sternum(std::move(humerus), std::move(sternum).value());
+}
+
+}  // namespace
+
 Result<std::unique_ptr<SampleSource>> open_source(const RigDescription& rig,
                                                   const SourceOptions& options) {
   if (std::string why = conflicting_source_options(options); !why.empty()) {
@@ -225,11 +264,13 @@ Result<std::unique_ptr<SampleSource>> open_source(const RigDescription& rig,
                  "--hardware: the rig file's [devices.sensor] was not read "
                  "(resolve_source_options)"};
   }
-  if (!options.port.empty()) {
-    return open_bno055_source(options.port, device);
-  }
-  if (options.hid) {
-    return open_hid_source(*options.hid, device);
+  if (!options.port.empty() || options.hid) {
+    auto humerus = !options.port.empty() ? open_bno055_source(options.port, device)
+                                         : open_hid_source(*options.hid, device);
+    if (!humerus || (options.sternum_port.empty() && !options.sternum_hid)) {
+      return humerus;
+    }
+    return open_sternum(std::move(humerus).value(), options, device);
   }
   if (!options.bridge_port.empty()) {
     if (*up && !(*up)->isApprox(Eigen::Vector3d::UnitY())) {

@@ -58,6 +58,14 @@ struct SimDevicesOptions {
   /// (Maestro 115200, Dynamixel 57600). Dynamixel: one of its eight rates.
   int baud = 0;
   bool typical_imu = false;  ///< the sensor with typical errors (sim_imu.hpp)
+  /// A second BNO055, on the sternum (link FOLDER/sternum_bno055, device
+  /// name "bno055_sternum"), for two-sensor readouts.
+  bool sternum_sensor = false;
+  /// The student's trunk in the world: leaning forward by this much
+  /// (about the thorax's lateral axis), then turned about the vertical;
+  /// both sensors see it (the humerothoracic angles do not change).
+  double trunk_lean_deg = 0.0;
+  double trunk_turn_deg = 0.0;
   /// SCHED_FIFO priority of the device thread (tried; refused is no
   /// error); 0: normal scheduling.
   int realtime_priority = 30;

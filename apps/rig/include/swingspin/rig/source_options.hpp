@@ -22,6 +22,12 @@ struct SourceOptions {
   std::string port;                ///< BNO055 port; empty: not a BNO055
   std::string bridge_port;         ///< the firmware bridge's port; empty: not the bridge
   std::optional<std::string> hid;  ///< HID sensor (empty string: the first found)
+  /// A second real sensor on the sternum (paired_source.hpp): a BNO055 on
+  /// this port, or a HID sensor (a path; empty string: the first found,
+  /// so not with a humerus --hid given so too). Only with a humerus sensor on --port,
+  /// --hid or --hardware; at most one of the two.
+  std::string sternum_port;
+  std::optional<std::string> sternum_hid;
   /// --hardware: the sensor the rig file's [devices.sensor] names (filled
   /// into port, hid or bridge_port by resolve_source_options).
   bool hardware = false;
@@ -43,6 +49,7 @@ struct SourceOptions {
   /// Parse storage of the command line (copied into hid, save_bno055_profile
   /// and sim.mount_error_axis when given).
   std::string hid_arg;
+  std::string sternum_hid_arg;
   std::string save_profile_arg;
   std::vector<double> mount_error_axis_arg;
 };
@@ -80,7 +87,8 @@ struct ResolvedSourceOptions {
 Result<ResolvedSourceOptions> resolve_source_options(const SourceOptions& cli,
                                                      const std::string& rig_path);
 
-/// The simulated rig unless --port, --hid or --bridge says otherwise (run
+/// The simulated rig unless --port, --hid or --bridge says otherwise, paired
+/// with a sternum sensor when --sternum-port or --sternum-hid names one (run
 /// resolve_source_options first for --hardware and the rig file's
 /// settings). Errors: out_of_range for conflicting options (exit status 2 in
 /// the commands), else the source's own.
