@@ -339,5 +339,37 @@ expect_error "calibrate --hardware likewise" 1 "has no ?devices.sensor? section"
   "$bin" calibrate --rig "$rig_maestro" --hardware
 expect_error "a BNO055 option without a BNO055 is a usage error" 2 "for a BNO055 only" \
   "$bin" readout --hid --bno055-placement P0
+expect_error "a sternum sensor without a humerus device is a usage error" 2 "--two-sensors" \
+  "$bin" readout --sternum-port /dev/null
+expect_error "mirror likewise" 2 "--two-sensors" "$bin" mirror --sternum-port /dev/null
+
+# --- two real sensors: humerus and sternum BNO055s on swingspin sim, the trunk leaning ------
+# The model stands at its zero pose (the arm hanging); the trunk leans 30
+# deg forward. The pair reads the arm hanging; the humerus sensor alone
+# reads it 30 deg up (against the world's vertical).
+if [[ -r $rig_maestro ]]; then
+  links=$tmp/sim_two
+  "$bin" sim --rig "$rig_maestro" --link-dir "$links" --sternum-sensor --trunk-lean-deg 30 \
+    --duration 600 > "$tmp/sim_two.out" 2>&1 &
+  sim_pid=$!
+  wait_until 30 test -e "$links/bno055" -a -e "$links/sternum_bno055"
+  check "sim --sternum-sensor prints the two-sensor readout line" \
+    grep -qF -- "--port $links/bno055 --sternum-port $links/sternum_bno055" "$tmp/sim_two.out"
+  "$bin" readout --rig "$rig_maestro" --port "$links/bno055" --sternum-port "$links/sternum_bno055" \
+    --json --duration 1 > "$tmp/two.jsonl" 2> "$tmp/two.err"
+  two_status=$?
+  "$bin" readout --rig "$rig_maestro" --port "$links/bno055" --json --duration 1 \
+    > "$tmp/one.jsonl" 2> /dev/null
+  kill -INT "$sim_pid" 2> /dev/null
+  wait "$sim_pid" 2> /dev/null
+  sim_pid=
+  check "readout --port --sternum-port: exit 0 after --duration" test "$two_status" -eq 0
+  check "with the sternum sensor the leaning trunk cancels: the arm reads hanging (< 1 deg)" \
+    bash -c "jq -s -e 'length > 50 and ([.[] | .isb.elevation_deg | fabs] | max) < 1' '$tmp/two.jsonl' > /dev/null"
+  check "the humerus sensor alone reads the lean (29 to 31 deg up)" \
+    bash -c "jq -s -e 'length > 50 and ([.[] | .isb.elevation_deg] | min) > 29 and ([.[] | .isb.elevation_deg] | max) < 31' '$tmp/one.jsonl' > /dev/null"
+else
+  skip "two real sensors: $rig_maestro not found"
+fi
 
 e2e_end
