@@ -29,6 +29,7 @@
 #include "swingspin/rig/session.hpp"
 #include "swingspin/rig/sim_devices.hpp"
 #include "swingspin/rigfile/rigfile.hpp"
+#include "track_report.hpp"
 
 namespace swingspin::app {
 namespace {
@@ -36,6 +37,12 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;  // NOLINT: set by the signal handler
 std::atomic<bool> g_stop_flag{false};   // NOLINT: the same, for the firmware board
 static_assert(std::atomic<bool>::is_always_lock_free);
+
+volatile std::sig_atomic_t g_track_report = 0;  // NOLINT: set by SIGUSR1
+
+extern "C" void on_sim_report(int /*signal*/) {
+  g_track_report = 1;
+}
 
 extern "C" void on_sim_stop(int /*signal*/) {
   g_stop = 1;
@@ -99,6 +106,9 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
   unused_if(options.devices.maestro_channels != 0, "--maestro-channels");
   unused_if(options.devices.baud != 0, "--baud");
   unused_if(options.devices.typical_imu, "--typical-imu");
+  unused_if(options.devices.sternum_sensor, "--sternum-sensor");
+  unused_if(options.devices.trunk_lean_deg != 0.0 || options.devices.trunk_turn_deg != 0.0,
+            "--trunk-lean-deg/--trunk-turn-deg");
   if (!unused.empty()) {
     std::string names = unused[0];
     for (std::size_t i = 1; i < unused.size(); ++i) {
@@ -129,6 +139,75 @@ int run_firmware(const RigDescription& rig, const std::string& rig_path,
   }
   std::fflush(stdout);
   return rig::serve_firmware(rig, board, g_stop_flag, std::cout, std::cerr);
+}
+
+void add_sternum_options(CLI::App& sim, SimCmdOptions& options) {
+  sim.add_flag("--sternum-sensor", options.devices.sternum_sensor,
+               "A second BNO055, on the sternum (link LINK_DIR/sternum_bno055), for "
+               "`readout --port ... --sternum-port ...`");
+  sim.add_option("--trunk-lean-deg", options.devices.trunk_lean_deg,
+                 "The trunk leans forward by this much (both sensors see it; the "
+                 "humerothoracic angles do not change)")
+      ->check(CLI::Range(-90.0, 90.0));
+  sim.add_option("--trunk-turn-deg", options.devices.trunk_turn_deg,
+                 "The trunk is turned about the vertical by this much (after the lean)")
+      ->check(CLI::Range(-180.0, 180.0));
+}
+
+/// With --sternum-sensor: the readout line for the two BNO055s.
+void print_two_sensor_readout(const std::string& rig_path, rig::SimDevices& devices) {
+  std::string humerus;
+  std::string sternum;
+  for (const rig::ServedDevice& d : devices.devices()) {
+    if (d.name == "bno055") {
+      humerus = devices.path(d.id);
+    } else if (d.name == "bno055_sternum") {
+      sternum = devices.path(d.id);
+    }
+  }
+  if (!humerus.empty() && !sternum.empty()) {
+    std::printf("  swingspin readout --rig %s --port %s --sternum-port %s\n", rig_path.c_str(),
+                humerus.c_str(), sternum.c_str());
+  }
+}
+
+void add_track_report_option(CLI::App& sim, SimCmdOptions& options) {
+  sim.add_option("--track-report", options.track_report_path,
+                 "With --student-arm: how well the model follows the student, from both arms' "
+                 "true poses (rms error and lag over the time its servos are driven, after the "
+                 "first second), written to this file as JSON on SIGUSR1 and at the end");
+}
+
+/// --track-report: samples both arms' true poses from here on (nullptr
+/// without the option); SIGUSR1 asks for the file.
+std::unique_ptr<TrackRecorder> start_track_report(const SimCmdOptions& options,
+                                                  const RigDescription& rig, rig::SimDevices& model,
+                                                  rig::SimDevices& student) {
+  if (options.track_report_path.empty()) {
+    return nullptr;
+  }
+  g_track_report = 0;
+  struct sigaction action {};
+  action.sa_handler = on_sim_report;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGUSR1, &action, nullptr);
+  std::printf("The tracking figures (SIGUSR1, and at the end): %s\n",
+              options.track_report_path.c_str());
+  return std::make_unique<TrackRecorder>(mechanism_of(rig), model, student);
+}
+
+/// Writes the report when SIGUSR1 asked for it, or `always` (the end).
+void write_track_report(const SimCmdOptions& options, const TrackRecorder* recorder, bool always) {
+  if (recorder == nullptr || (!always && g_track_report == 0)) {
+    return;
+  }
+  g_track_report = 0;
+  const std::vector<TrackPoseSample> samples = recorder->samples();
+  const std::string error = write_report_file(
+      options.track_report_path, track_report_json(track_figures(samples), samples.size()));
+  if (!error.empty()) {
+    std::fprintf(stderr, "swingspin sim: --track-report: %s\n", error.c_str());
+  }
 }
 
 }  // namespace
@@ -202,6 +281,8 @@ CLI::App* add_sim_command(CLI::App& app, SimCmdOptions& options) {
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1000.0));
   add_mqtt_options(sim, options.mqtt);
+  add_track_report_option(*sim, options);
+  add_sternum_options(*sim, options);
   sim->add_flag("--firmware", options.firmware,
                 "Serve the firmware bridge instead: the real firmware image on a simulated AVR "
                 "board with an MPU-6050 (a bridge_pwm rig, e.g. the default gimbal)");
@@ -329,6 +410,9 @@ int run_sim(const SimCmdOptions& options) {
   if (options.firmware && !options.student_arm.empty()) {
     return fail("--student-arm goes without --firmware (the student's arm has a Maestro)", 2);
   }
+  if (!options.track_report_path.empty() && options.student_arm.empty()) {
+    return fail("--track-report goes with --student-arm (it compares the two arms)", 2);
+  }
   if (options.firmware) {
     return run_firmware(*rig, rig_path, options);
   }
@@ -359,20 +443,31 @@ int run_sim(const SimCmdOptions& options) {
   }
   std::printf("In another terminal:\n  swingspin drive --rig %s --port %s --isb 0 90 0\n",
               rig_path.c_str(), devices->path(devices->devices().front().id).c_str());
+  print_two_sensor_readout(rig_path, *devices);
   if (std::any_of(rig->joints.begin(), rig->joints.end(),
                   [](const JointSpec& j) { return j.servo.bus == BusKind::bridge_pwm; })) {
     std::printf(
         "  (this rig's servos are on the firmware bridge, served here as Maestro channels: "
         "drive them with a copy of the rig file whose servos say bus = \"maestro\")\n");
   }
+  // The station starts before the student arm's thread, so that its failure
+  // returns with no thread to join.
+  CommandStation station("sim");
+  if (Status st = start_sim_station(station, options, rig_path, used); !st) {
+    return fail(st.error().message, rig::is_usage_error(st.error()) ? 2 : 1);
+  }
   // The student's arm, beside the model: its own devices, moving by itself.
   std::unique_ptr<rig::SimDevices> student;
   std::atomic<bool> student_stop{false};
   std::thread student_thread;
+  std::unique_ptr<TrackRecorder> track_recorder;
   if (!options.student_arm.empty()) {
     rig::SimDevicesOptions sso = used;
     sso.link_dir = used.link_dir + "/student";
     sso.sensor = "bno055";
+    sso.sternum_sensor = false;  // the student's own trunk stands (one sensor)
+    sso.trunk_lean_deg = 0.0;
+    sso.trunk_turn_deg = 0.0;
     sso.seed = used.seed + 1;
     std::optional<rig::SimDevicesError> student_error;
     student = rig::SimDevices::start(*rig, rig_path, sso, student_error);
@@ -396,10 +491,7 @@ int run_sim(const SimCmdOptions& options) {
                 devices->path(devices->devices().front().id).c_str());
     student_thread = std::thread(run_student_arm, std::cref(*rig), maestro, options.student_arm,
                                  options.student_speed_deg_s, std::cref(student_stop));
-  }
-  CommandStation station("sim");
-  if (Status st = start_sim_station(station, options, rig_path, used); !st) {
-    return fail(st.error().message, rig::is_usage_error(st.error()) ? 2 : 1);
+    track_recorder = start_track_report(options, *rig, *devices, *student);
   }
   const Mechanism mechanism = mechanism_of(*rig);
   std::printf("Ctrl-C stops.\n");
@@ -419,6 +511,7 @@ int run_sim(const SimCmdOptions& options) {
       status = 1;
       break;
     }
+    write_track_report(options, track_recorder.get(), false);
     if (options.status_period_s > 0.0 && now >= next_status) {
       print_status(*devices);
       next_status = now + std::chrono::duration_cast<WallClock::duration>(
@@ -428,6 +521,10 @@ int run_sim(const SimCmdOptions& options) {
         std::chrono::duration<double>(now - start).count() >= options.duration_s) {
       break;
     }
+  }
+  if (track_recorder) {
+    track_recorder->stop();
+    write_track_report(options, track_recorder.get(), true);
   }
   student_stop.store(true);
   if (student_thread.joinable()) {

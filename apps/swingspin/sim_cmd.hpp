@@ -47,6 +47,10 @@ struct SimCmdOptions {
   /// reference a mirror's tracking is judged against), from the devices'
   /// own models, never through a driver (docs/MQTT.md).
   MqttOptions mqtt;
+  /// --track-report FILE (with --student-arm): the tracking figures from
+  /// both arms' true poses (track_report.hpp), written to FILE as one JSON
+  /// object on SIGUSR1 and at the end.
+  std::string track_report_path;
 };
 
 /// Registers the `sim` subcommand on `app`, filling `options` when parsed;
