@@ -11,6 +11,7 @@ pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto>=2.0)
 
 add_library(swingspin_mqtt STATIC
   src/broker.cpp
+  src/class_watch.cpp
   src/client.cpp
   src/remote_source.cpp
   src/station.cpp

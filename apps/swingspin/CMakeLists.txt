@@ -29,6 +29,7 @@ add_library(swingspin_cli STATIC
   report.cpp
   sim_cmd.cpp
   source_cli.cpp
+  view_cmd.cpp
   web_options.cpp)
 add_library(swingspin::cli ALIAS swingspin_cli)
 target_include_directories(swingspin_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -18,6 +18,7 @@
 #include "readout_cmd.hpp"
 #include "sim_cmd.hpp"
 #include "swingspin/core/angles.hpp"
+#include "view_cmd.hpp"
 
 namespace {
 
@@ -203,6 +204,9 @@ int main(int argc, char** argv) {
   swingspin::app::CalibrateOptions calibrate_options;
   CLI::App* calibrate = swingspin::app::add_calibrate_command(app, calibrate_options);
 
+  swingspin::app::ViewCmdOptions view_options;
+  CLI::App* view = swingspin::app::add_view_command(app, view_options);
+
   swingspin::app::DevicesOptions devices_options;
   CLI::App* devices = app.add_subcommand(
       "devices", "List the serial ports (with USB identity) and HID orientation sensors seen.");
@@ -238,6 +242,9 @@ int main(int argc, char** argv) {
   }
   if (replay->parsed()) {
     return swingspin::app::run_replay(replay_options);
+  }
+  if (view->parsed()) {
+    return swingspin::app::run_view(view_options);
   }
   if (calibrate->parsed()) {
     return swingspin::app::run_calibrate(calibrate_options);

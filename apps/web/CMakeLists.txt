@@ -29,6 +29,8 @@ set(SWINGSPIN_WEB_ASSETS
   "/axes.js|${SWINGSPIN_WEB_PAGE_DIR}/axes.js"
   "/history.js|${SWINGSPIN_WEB_PAGE_DIR}/history.js"
   "/panel.js|${SWINGSPIN_WEB_PAGE_DIR}/panel.js"
+  "/class.html|${SWINGSPIN_WEB_PAGE_DIR}/class.html"
+  "/class.js|${SWINGSPIN_WEB_PAGE_DIR}/class.js"
   "/favicon.svg|${SWINGSPIN_WEB_PAGE_DIR}/favicon.svg"
   "/vendor/three/three.module.js|${SWINGSPIN_WEB_NODE_MODULES}/three/build/three.module.js"
   "/vendor/three/three.core.js|${SWINGSPIN_WEB_NODE_MODULES}/three/build/three.core.js"

@@ -4,7 +4,7 @@
 # mosquitto_sub (mqtt_broker_tests). Debian's mosquitto and
 # mosquitto-clients (tools/setup); without them the broker tests fail and
 # the log says so: they never skip.
-swingspin_gtest(mqtt_unit_tests broker_url_test.cpp remote_message_test.cpp)
+swingspin_gtest(mqtt_unit_tests broker_url_test.cpp class_roster_test.cpp remote_message_test.cpp)
 target_link_libraries(mqtt_unit_tests PRIVATE swingspin::mqtt)
 
 swingspin_gtest(mqtt_broker_tests station_test.cpp)
@@ -29,3 +29,10 @@ set_tests_properties(mqtt_mirror_e2e PROPERTIES TIMEOUT 300)
 add_test(NAME mqtt_station_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_station_e2e.sh $<TARGET_FILE:swingspin>)
 set_tests_properties(mqtt_station_e2e PROPERTIES TIMEOUT 300)
+
+# `view --mqtt`: the class view's event stream, fed by mosquitto_pub (samples
+# with their station's name, the last will marks offline, silence stale,
+# garbage dropped and counted), read by curl.
+add_test(NAME mqtt_view_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_view_e2e.sh $<TARGET_FILE:swingspin>)
+set_tests_properties(mqtt_view_e2e PROPERTIES TIMEOUT 300)

@@ -188,7 +188,7 @@ void WebView::Impl::configure() {
 }
 
 void WebView::Impl::serve_asset(const httplib::Request& req, httplib::Response& res) const {
-  const Asset* asset = find_asset(req.path);
+  const Asset* asset = find_asset(req.path == "/" ? options.home_page : req.path);
   if (asset == nullptr) {
     text_response(res, 404, "not found: " + req.path);
     return;

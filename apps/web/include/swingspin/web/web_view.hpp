@@ -64,6 +64,9 @@ struct WebViewOptions {
   /// + 8 (a page load opens a few). One more is answered 503 at once.
   std::size_t max_connections = 64;
   double heartbeat_period_s = 1.0;
+  /// The page served at "/" (an embedded asset's path): the rig's view,
+  /// or "/class.html" for `swingspin view`.
+  std::string home_page = "/index.html";
 };
 
 struct WebViewStats {
