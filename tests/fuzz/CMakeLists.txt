@@ -81,6 +81,7 @@ swingspin_fuzz_target(calibration_file calibration_file_fuzz.cpp LIBS swingspin:
 swingspin_fuzz_target(frames_json frames_json_fuzz.cpp LIBS swingspin::frames_cli
   SEEDS ${PROJECT_SOURCE_DIR}/examples)
 swingspin_fuzz_target(mqtt_message mqtt_message_fuzz.cpp LIBS swingspin::mqtt)
+swingspin_fuzz_target(mqtt_class_view mqtt_class_view_fuzz.cpp LIBS swingspin::mqtt)
 swingspin_fuzz_target(planner_controller planner_controller_fuzz.cpp
   LIBS swingspin::core swingspin::rigfile)
 
