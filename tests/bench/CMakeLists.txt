@@ -38,3 +38,11 @@ swingspin_target_defaults(swingspin_wire_bench)
 add_executable(swingspin_loop_latency loop_latency.cpp)
 target_link_libraries(swingspin_loop_latency PRIVATE swingspin::drivers)
 swingspin_target_defaults(swingspin_loop_latency)
+
+# swingspin_mqtt_scale: many stations (swingspin::mqtt::Station) publishing
+# into one broker, for tools/mqtt-scale (30 stations at 100 Hz, a view and a
+# recorder subscribed: latency, CPU, losses; docs/PERFORMANCE.md). Never
+# installed; not a CTest test.
+add_executable(swingspin_mqtt_scale mqtt_scale.cpp)
+target_link_libraries(swingspin_mqtt_scale PRIVATE swingspin::mqtt nlohmann_json::nlohmann_json)
+swingspin_target_defaults(swingspin_mqtt_scale)
