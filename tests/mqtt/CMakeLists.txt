@@ -36,3 +36,12 @@ set_tests_properties(mqtt_station_e2e PROPERTIES TIMEOUT 300)
 add_test(NAME mqtt_view_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_view_e2e.sh $<TARGET_FILE:swingspin>)
 set_tests_properties(mqtt_view_e2e PROPERTIES TIMEOUT 300)
+
+# The class page in headless Chromium (Debian's chromium, playwright-core
+# from apps/web/page's lock file): a card per station with its state and
+# angles, the large view's arm where the quaternion says.
+find_program(SWINGSPIN_NODE node)
+add_test(NAME mqtt_view_browser
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_view_browser.sh $<TARGET_FILE:swingspin>
+          ${SWINGSPIN_NODE} ${PROJECT_SOURCE_DIR}/apps/web/page/node_modules /usr/bin/chromium)
+set_tests_properties(mqtt_view_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

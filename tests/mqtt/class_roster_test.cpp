@@ -69,6 +69,11 @@ TEST(ClassRoster, ASampleReachesThePageUnchangedWithItsStationsName) {
   EXPECT_EQ((*find_state(out, "lab1"))["state"], "live");
   EXPECT_EQ((*find_state(out, "lab1"))["command"], "readout");
   EXPECT_EQ((*find_state(out, "lab1"))["rate_hz"], 100.0);
+  // A page that opens later gets it from the roster.
+  const json roster = r.roster_json(0.0);
+  ASSERT_EQ(roster["stations"].size(), 1u);
+  EXPECT_EQ(roster["stations"][0]["sample"], expected);
+  EXPECT_EQ(roster["stations"][0]["state"], "live");
 }
 
 TEST(ClassRoster, OnlyTheNewestSamplePerStationPerCollect) {

@@ -205,6 +205,7 @@ bool ClassRoster::on_sample(Entry& e, const std::string& station, std::string_vi
   e.sample_stale = s->stale;
   ++e.samples;
   s->object["station"] = station;
+  e.last = s->object;
   e.pending = std::move(s->object);
   return true;
 }
@@ -314,6 +315,7 @@ json ClassRoster::roster_json(double now_s) const {
     s["samples"] = e.samples;
     s["events"] = e.event_count;
     s["age_s"] = e.last_sample_s ? json(now_s - *e.last_sample_s) : json(nullptr);
+    s["sample"] = e.last ? *e.last : json(nullptr);
     stations.push_back(std::move(s));
   }
   return json{{"view", "roster"},

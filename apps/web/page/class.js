@@ -107,7 +107,15 @@ function onMessage(text) {
   if (!m || typeof m !== 'object') return;
   if (m.view === 'roster') {
     for (const st of Array.isArray(m.stations) ? m.stations : []) {
-      if (typeof st.station === 'string') setState(card(st.station), st.state, st);
+      if (typeof st.station !== 'string') continue;
+      const s = card(st.station);
+      setState(s, st.state, st);
+      // A page that opened late has no sample yet: the roster's newest.
+      const last = st.sample;
+      if (last && typeof last === 'object' && Number.isFinite(last.t_s) &&
+          !(s.sample && s.sample.t_s >= last.t_s)) {
+        onSample(last);
+      }
     }
   } else if (m.view === 'station') {
     if (typeof m.station === 'string') setState(card(m.station), m.state, m);

@@ -115,7 +115,8 @@ class ClassRoster {
   /// What the page should get since the last call (appended to out).
   void collect(double now_s, std::vector<nlohmann::json>& out);
   /// {"view": "roster", "stations": [{"station", "state", "command",
-  /// "source", "rate_hz", "samples", "events", "age_s"}...], "broker":
+  /// "source", "rate_hz", "samples", "events", "age_s", "sample": the
+  /// newest sample as collect() gives it, or null}...], "broker":
   /// "connected"|"lost", and the counts of RosterStats}.
   [[nodiscard]] nlohmann::json roster_json(double now_s) const;
   [[nodiscard]] const RosterStats& stats() const noexcept { return stats_; }
@@ -133,6 +134,7 @@ class ClassRoster {
     std::optional<double> last_t_s;
     bool sample_stale = false;
     std::optional<nlohmann::json> pending;  ///< newest sample not yet collected
+    std::optional<nlohmann::json> last;     ///< newest sample, for the roster
     std::vector<nlohmann::json> events;     ///< not yet collected
     std::uint64_t samples = 0;
     std::uint64_t event_count = 0;
