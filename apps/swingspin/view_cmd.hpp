@@ -21,7 +21,7 @@ struct ViewCmdOptions {
   MqttOptions mqtt;            ///< url, credentials_file, ca_file
   std::string stations = "+";  ///< "a,b,c" or "+" (every station)
   WebOptions web;              ///< always enabled
-  /// Rig-free: stop after this many seconds (0: at Ctrl-C or SIGTERM).
+  /// Stop after this many seconds (0: at Ctrl-C or SIGTERM).
   double duration_s = 0.0;
 };
 

@@ -3,7 +3,8 @@
 // readout sample of swingspin/json/sample_json.hpp, schema 2) to every
 // page that is open.
 //
-//   GET /         the page (index.html), and its files and libraries
+//   GET /         the page (index.html, or options.home_page), and its files
+//                 and libraries
 //   GET /events   text/event-stream: "retry: 1000", the latest sample at
 //                 once, then one `data: {sample}` message per publish(), and
 //                 every heartbeat period an `event: heartbeat` message
