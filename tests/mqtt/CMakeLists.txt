@@ -4,7 +4,7 @@
 # mosquitto_sub (mqtt_broker_tests). Debian's mosquitto and
 # mosquitto-clients (tools/setup); without them the broker tests fail and
 # the log says so: they never skip.
-swingspin_gtest(mqtt_unit_tests broker_url_test.cpp remote_message_test.cpp)
+swingspin_gtest(mqtt_unit_tests broker_url_test.cpp class_roster_test.cpp remote_message_test.cpp)
 target_link_libraries(mqtt_unit_tests PRIVATE swingspin::mqtt)
 
 swingspin_gtest(mqtt_broker_tests station_test.cpp)
@@ -44,3 +44,19 @@ set_tests_properties(mqtt_commands_e2e PROPERTIES TIMEOUT 300)
 add_test(NAME mqtt_tls_e2e
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_tls_e2e.sh $<TARGET_FILE:swingspin>)
 set_tests_properties(mqtt_tls_e2e PROPERTIES TIMEOUT 300)
+
+# `view --mqtt`: the class view's event stream, fed by mosquitto_pub (samples
+# with their station's name, the last will marks offline, silence stale,
+# garbage dropped and counted), read by curl.
+add_test(NAME mqtt_view_e2e
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_view_e2e.sh $<TARGET_FILE:swingspin>)
+set_tests_properties(mqtt_view_e2e PROPERTIES TIMEOUT 300)
+
+# The class page in headless Chromium (Debian's chromium, playwright-core
+# from apps/web/page's lock file): a card per station with its state and
+# angles, the large view's arm where the quaternion says.
+find_program(SWINGSPIN_NODE node)
+add_test(NAME mqtt_view_browser
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_view_browser.sh $<TARGET_FILE:swingspin>
+          ${SWINGSPIN_NODE} ${PROJECT_SOURCE_DIR}/apps/web/page/node_modules /usr/bin/chromium)
+set_tests_properties(mqtt_view_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -4,7 +4,8 @@
 // mirror's report of swingspin/rig/mirror_loop.hpp, which the page tells
 // by its fields) to every page that is open.
 //
-//   GET /         the page (index.html), and its files and libraries
+//   GET /         the page (index.html, or options.home_page), and its files
+//                 and libraries
 //   GET /events   text/event-stream: "retry: 1000", the latest sample at
 //                 once, then one `data: {sample}` message per publish(), and
 //                 every heartbeat period an `event: heartbeat` message
@@ -65,6 +66,9 @@ struct WebViewOptions {
   /// + 8 (a page load opens a few). One more is answered 503 at once.
   std::size_t max_connections = 64;
   double heartbeat_period_s = 1.0;
+  /// The page served at "/" (an embedded asset's path): the rig's view,
+  /// or "/class.html" for `swingspin view`.
+  std::string home_page = "/index.html";
 };
 
 struct WebViewStats {
