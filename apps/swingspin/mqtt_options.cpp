@@ -159,12 +159,13 @@ void print_station_summary(const char* command, mqtt::Station& st, std::FILE* ou
   const mqtt::StationStats s = st.stats();
   std::fprintf(out,
                "swingspin %s: station %s: %llu samples published, %llu dropped, %llu under "
-               "the rate cap, %llu events acknowledged%s%s\n",
+               "the rate cap, %llu events acknowledged, %llu dropped%s%s\n",
                command, st.station().c_str(), static_cast<unsigned long long>(s.samples_sent),
                static_cast<unsigned long long>(s.samples_dropped),
                static_cast<unsigned long long>(s.samples_skipped),
-               static_cast<unsigned long long>(s.events_sent), st.last_error().empty() ? "" : "; ",
-               st.last_error().c_str());
+               static_cast<unsigned long long>(s.events_sent),
+               static_cast<unsigned long long>(s.events_dropped),
+               st.last_error().empty() ? "" : "; ", st.last_error().c_str());
 }
 
 Status CommandStation::start(const MqttOptions& options, nlohmann::json info) {

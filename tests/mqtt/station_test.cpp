@@ -158,6 +158,23 @@ TEST(Station, ABrokerDownAtTheStartIsNotAnError) {
   ASSERT_TRUE(eventually([&] { return (*station)->stats().connects == 1; }));
 }
 
+TEST(Station, EventsWaitForTheBrokerAndAFullQueueDropsTheOldestCounted) {
+  MosquittoBroker broker;  // not started yet: nothing can leave the queue
+  StationOptions o = options_for(broker);
+  o.connect_wait_s = 0.2;
+  o.queue_capacity = 8;
+  auto station = Station::connect(o);
+  ASSERT_TRUE(station) << station.error().message;
+  for (int i = 0; i < 12; ++i) {
+    (*station)->publish_event({{"event", "move"}, {"index", i}});  // never blocks
+  }
+  EXPECT_EQ((*station)->stats().events_dropped, 4U);
+  ASSERT_TRUE(broker.start());
+  // The eight kept (the newest) are delivered once the station is back.
+  ASSERT_TRUE(eventually([&] { return (*station)->stats().events_sent == 8; }));
+  EXPECT_EQ((*station)->stats().events_dropped, 4U);
+}
+
 TEST(Station, ReconnectsByItselfAfterTheBrokerRestartsAndCountsWhatItDropped) {
   MosquittoBroker broker;
   ASSERT_TRUE(broker.start());

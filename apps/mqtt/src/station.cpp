@@ -344,6 +344,7 @@ void Station::publish_event(nlohmann::json event) {
   const std::lock_guard lock(s.mu);
   if (s.events.size() >= s.o.queue_capacity) {
     s.events.pop_front();
+    ++s.stats.events_dropped;
   }
   s.events.push_back(Message{s.event_topic, std::move(payload), 1, false});
   s.cv.notify_all();

@@ -66,7 +66,10 @@ struct StationStats {
   std::uint64_t samples_skipped = 0;  ///< under the rate cap (not a loss)
   std::uint64_t samples_dropped = 0;  ///< lost: queue full or broker away
   std::uint64_t events_sent = 0;      ///< acknowledged by the broker (QoS 1)
-  std::uint64_t connects = 0;         ///< successful connections so far
+  /// Lost: the event queue was full (the broker away that long); the oldest
+  /// goes first.
+  std::uint64_t events_dropped = 0;
+  std::uint64_t connects = 0;  ///< successful connections so far
   bool connected = false;
 };
 
