@@ -353,8 +353,9 @@ if [[ -r $rig_maestro ]]; then
     --duration 600 > "$tmp/sim_two.out" 2>&1 &
   sim_pid=$!
   wait_until 30 test -e "$links/bno055" -a -e "$links/sternum_bno055"
+  # The links are made before the lines are printed (and flushed).
   check "sim --sternum-sensor prints the two-sensor readout line" \
-    grep -qF -- "--port $links/bno055 --sternum-port $links/sternum_bno055" "$tmp/sim_two.out"
+    wait_until 30 grep -qF -- "--port $links/bno055 --sternum-port $links/sternum_bno055" "$tmp/sim_two.out"
   "$bin" readout --rig "$rig_maestro" --port "$links/bno055" --sternum-port "$links/sternum_bno055" \
     --json --duration 1 > "$tmp/two.jsonl" 2> "$tmp/two.err"
   two_status=$?

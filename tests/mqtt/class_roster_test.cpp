@@ -141,6 +141,23 @@ TEST(ClassRoster, TheLastWillMarksTheStationOffline) {
   EXPECT_EQ((*find_state(out, "a"))["command"], "readout");  // still says what it was
 }
 
+TEST(ClassRoster, AStationThatRestartsIsLiveAgainFromItsNewStart) {
+  ClassRoster r({});
+  r.on_message("swingspin/a/status", status("online"), 0.0, 0.0);
+  ASSERT_TRUE(r.on_message("swingspin/a/sample", sample(30.0), 0.0, 0.0));
+  // Within one run a sample older than the newest is out of order.
+  EXPECT_FALSE(r.on_message("swingspin/a/sample", sample(29.0), 0.01, 0.0));
+  r.on_message("swingspin/a/status", R"({"schema":2,"station":"a","state":"offline"})", 0.02, 0.0);
+  EXPECT_EQ((*find_state(collect(r, 0.02), "a"))["state"], "offline");
+  // The process started again: its time starts again from 0.
+  r.on_message("swingspin/a/status", status("online"), 1.0, 0.0);
+  ASSERT_TRUE(r.on_message("swingspin/a/sample", sample(0.01), 1.0, 0.0));
+  const auto out = collect(r, 1.0);
+  ASSERT_NE(find_state(out, "a"), nullptr);
+  EXPECT_EQ((*find_state(out, "a"))["state"], "live");
+  EXPECT_FALSE(r.on_message("swingspin/a/sample", sample(0.005), 1.01, 0.0));
+}
+
 TEST(ClassRoster, ListedStationsWaitAndOthersAreIgnored) {
   ClassRoster r({"a", "b"});
   const auto out = collect(r, 0.0);

@@ -215,6 +215,21 @@ TEST(Station, TheReconnectedStatusSaysWhatWasDropped) {
   ASSERT_TRUE(eventually([&] { return (*station)->stats().samples_dropped == 7; }));
   ASSERT_TRUE(broker.start());  // the same port
   ASSERT_TRUE(eventually([&] { return (*station)->stats().connects == 2; }));
+  {
+    // The count goes up when the connection is made, before the fresh
+    // status is written: wait until a subscriber has seen it.
+    Subscriber live(broker, "swingspin/lab1/status");
+    ASSERT_TRUE(live.ready());
+    ASSERT_TRUE(eventually([&] {
+      for (const auto& m : live.messages()) {
+        const auto j = nlohmann::json::parse(m.second, nullptr, false);
+        if (j.is_object() && j.value("connects", 0) == 2) {
+          return true;
+        }
+      }
+      return false;
+    }));
+  }
   // The retained status, read by a client that comes afterwards.
   Subscriber sub(broker, "swingspin/lab1/status");
   const auto got = sub.wait_messages(1);

@@ -220,6 +220,12 @@ bool ClassRoster::on_status(Entry& e, std::string_view payload) {
     ++stats_.rejected;
     return false;
   }
+  if (st->online && !e.online.value_or(false)) {
+    // Online again after offline (or for the first time): a restarted
+    // station counts its time from its own start, so its samples are not
+    // compared with the old run's.
+    e.last_t_s.reset();
+  }
   e.online = st->online;
   if (st->online) {
     e.rate_hz = st->rate_hz;

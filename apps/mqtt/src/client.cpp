@@ -47,6 +47,12 @@ void TlsErrors::record(std::string_view line) {
   }
 }
 
+void TlsErrors::clear() {
+  const std::lock_guard lock(mu_);
+  first_.clear();
+  failed_.store(false);
+}
+
 void ClientDeleter::operator()(mosquitto* m) const noexcept {
   {
     const std::lock_guard lock(g_watch_mu);

@@ -31,6 +31,9 @@ class TlsErrors {
   /// Called after each record() (without the caller's locks).
   void on_error(std::function<void()> f) { on_error_ = std::move(f); }
   void record(std::string_view line);
+  /// Forgets what was recorded: the connection was made (a later lost
+  /// connection logs TLS lines that are not a refused certificate).
+  void clear();
 
  private:
   mutable std::mutex mu_;

@@ -335,6 +335,7 @@ class RemoteSource final : public rig::SampleSource {
       self->refused_rc_ = rc;
     } else {
       self->connected_ = true;
+      self->tls_.clear();
       mosquitto_subscribe(m, nullptr, self->sample_topic_.c_str(), 0);
       mosquitto_subscribe(m, nullptr, self->status_topic_.c_str(), 1);
     }

@@ -83,6 +83,7 @@ struct Station::Impl {
       self->stats.connected = true;
       ++self->stats.connects;
       self->last_error.clear();
+      self->tls.clear();
       // A status the broker had not acknowledged when the connection went
       // is sent again first by the client library: the fresh one waits for
       // its PUBACK, or the stale one would end up the retained status.
@@ -161,7 +162,8 @@ struct Station::Impl {
       j["connects"] = stats.connects;
       j["samples_dropped"] = stats.samples_dropped;
     }
-    return Message{status_topic, j.dump(), 1, true};
+    return Message{status_topic, j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                   1, true};
   }
   /// Hands one message to the client library. True when it took it.
   bool publish_locked(const Message& msg, bool is_sample = false) {
@@ -319,7 +321,9 @@ Station::~Station() {
 void Station::publish_sample(nlohmann::json sample, double t_s) {
   Impl& s = *impl_;
   sample["utc"] = utc_now();
-  std::string payload = sample.dump();
+  // Text that is not UTF-8 (a device's path, a message) is replaced, not
+  // thrown.
+  std::string payload = sample.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   const std::lock_guard lock(s.mu);
   ++s.stats.samples_offered;
   if (s.o.max_rate_hz > 0.0 && s.last_sample_t_s &&
@@ -340,7 +344,7 @@ void Station::publish_event(nlohmann::json event) {
   Impl& s = *impl_;
   event["station"] = s.o.station;
   event["utc"] = utc_now();
-  std::string payload = event.dump();
+  std::string payload = event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   const std::lock_guard lock(s.mu);
   if (s.events.size() >= s.o.queue_capacity) {
     s.events.pop_front();
