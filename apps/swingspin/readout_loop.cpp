@@ -221,8 +221,12 @@ class WebSink final : public rig::SampleSink {
 
 void install_readout_signals() {
   g_stop = 0;
+  install_stop_signals(on_readout_stop);
+}
+
+void install_stop_signals(void (*on_stop)(int)) {
   struct sigaction action {};
-  action.sa_handler = on_readout_stop;
+  action.sa_handler = on_stop;
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);

@@ -63,6 +63,10 @@ void print_summary(const char* command, const DisplayResult& result, std::FILE* 
 /// SIGINT/SIGTERM set the stop flag the loops check; SIGPIPE is ignored
 /// (a closed pipe ends the loop through its write error).
 void install_readout_signals();
+
+/// SIGINT and SIGTERM call `on_stop` (which should only set a flag);
+/// SIGPIPE is ignored (a closed pipe is a write error, not a death).
+void install_stop_signals(void (*on_stop)(int));
 /// The flag (for the calibrate command's loops).
 bool readout_stop_requested() noexcept;
 

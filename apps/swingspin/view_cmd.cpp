@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "readout_loop.hpp"
 #include "swingspin/mqtt/class_watch.hpp"
 #include "swingspin/web/web_view.hpp"
 
@@ -23,15 +24,7 @@ extern "C" void on_view_stop(int /*signal*/) {
 
 void install_view_signals() {
   g_view_stop = 0;
-  struct sigaction action {};
-  action.sa_handler = on_view_stop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-  struct sigaction ignore {};
-  ignore.sa_handler = SIG_IGN;  // NOLINT(cppcoreguidelines-pro-type-cstyle-cast)
-  sigemptyset(&ignore.sa_mask);
-  sigaction(SIGPIPE, &ignore, nullptr);
+  install_stop_signals(on_view_stop);
 }
 
 // The page gets each station's newest sample at most this often.

@@ -16,11 +16,7 @@ set -euo pipefail
 # shellcheck source=../support/e2e.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-if (($# != 1)); then
-  printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
-  exit 2
-fi
-bin=$1
+e2e_bin "$@"
 e2e_begin hostile_files_e2e
 
 # refused NAME EXPECTED_TEXT COMMAND...: the command fails cleanly (exit 1

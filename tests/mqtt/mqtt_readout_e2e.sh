@@ -14,13 +14,9 @@
 # on sleeps; every wait has a 60 s hang guard.
 set -uo pipefail
 
-(($# == 1)) || {
-  printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
-  exit 2
-}
-bin=$1
 # shellcheck source=tests/mqtt/e2e_lib.sh
 source "$(dirname "${BASH_SOURCE[0]}")/e2e_lib.sh"
+e2e_bin "$@"
 e2e_start mqtt_readout_e2e
 add_user lab1 secret1 'topic readwrite swingspin/lab1/#'
 add_user viewer viewpw 'topic read swingspin/#'

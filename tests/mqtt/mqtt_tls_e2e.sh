@@ -14,13 +14,9 @@
 #
 #   bash tests/mqtt/mqtt_tls_e2e.sh /path/to/swingspin
 set -uo pipefail
-(($# == 1)) || {
-  printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
-  exit 2
-}
-bin=$1
 # shellcheck source=tests/mqtt/e2e_lib.sh
 source "$(dirname "$0")/e2e_lib.sh"
+e2e_bin "$@"
 # jq -e for a check: its output would hide the check's own line.
 jq_quiet() { jq "$@" > /dev/null; }
 e2e_start mqtt_tls_e2e

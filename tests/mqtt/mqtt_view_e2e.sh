@@ -16,13 +16,9 @@
 # Synchronised on the messages seen, never on sleeps; every wait has a 60 s
 # hang guard.
 set -uo pipefail
-(($# == 1)) || {
-  printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
-  exit 2
-}
-bin=$1
 # shellcheck source=tests/mqtt/e2e_lib.sh
 source "$(dirname "$0")/e2e_lib.sh"
+e2e_bin "$@"
 e2e_start mqtt_view_e2e
 command -v curl > /dev/null || {
   printf 'mqtt_view_e2e: curl is needed (Debian: apt-get install curl)\n' >&2

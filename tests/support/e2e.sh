@@ -31,6 +31,15 @@ e2e_bin_repo() {
   repo=$2
 }
 
+# The usage check of a script that takes the binary alone: sets $bin.
+e2e_bin() {
+  if (($# != 1)); then
+    printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
+    exit 2
+  fi
+  bin=$1
+}
+
 e2e_begin() {
   prog=$1
   shift

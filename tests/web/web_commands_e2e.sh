@@ -11,11 +11,7 @@ set -uo pipefail
 # shellcheck source=../support/e2e.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../support/e2e.sh"
 
-if (($# != 1)); then
-  printf 'usage: bash %s /path/to/swingspin\n' "$0" >&2
-  exit 2
-fi
-bin=$1
+e2e_bin "$@"
 e2e_begin web_commands_e2e curl jq
 
 # wait_for FILE PATTERN SECONDS: until a line of FILE matches PATTERN
