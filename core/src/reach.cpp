@@ -64,50 +64,27 @@ NearestReachable nearest_reachable(const RigDescription& rig, const Rotation& q_
 Result<JointAngles> solve_ik_within_limits(const RigDescription& rig,
                                            const Rotation& q_thorax_humerus,
                                            const JointAngles& current_rad) {
-  const Mechanism m = mechanism_of(rig);
-  const IkSolutions ik = inverse_kinematics(m, q_thorax_humerus);
-  Candidate best;
+  if (std::optional<JointAngles> a = fit_within_limits(rig, q_thorax_humerus, current_rad)) {
+    return *a;
+  }
+  // No solution fits: what stops it, for the message (the success path
+  // above formats nothing and allocates nothing).
+  const IkSolutions ik = inverse_kinematics(mechanism_of(rig), q_thorax_humerus);
   std::string stopped_by;
   if (ik.singular) {
-    best = best_in_family(rig, *ik.singular, current_rad);
-    if (best.cost == kInf) {
-      stopped_by = "the limits of joints 1 and 3 (" + rig.joints[0].name + ", " +
-                   rig.joints[2].name + ") at this singular pose";
-    }
+    stopped_by = "the limits of joints 1 and 3 (" + rig.joints[0].name + ", " + rig.joints[2].name +
+                 ") at this singular pose";
   }
-  // The first joint that stops a solution, for the message; the message
-  // itself is built only when no solution fits (the success path formats
-  // nothing and allocates nothing).
-  std::optional<std::pair<std::size_t, std::size_t>> first_stop;  // solution, joint
-  for (std::size_t k = 0; k < ik.count; ++k) {
-    JointAngles a{};
-    bool ok = true;
-    for (std::size_t i = 0; i < 3 && ok; ++i) {
+  for (std::size_t k = 0; k < ik.count && stopped_by.empty(); ++k) {
+    for (std::size_t i = 0; i < 3; ++i) {
       const JointSpec& j = rig.joints[i];
-      const std::optional<double> t =
-          fit_to_limits(ik.solutions[k][i], j.min_rad, j.max_rad, current_rad[i]);
-      if (!t) {
-        ok = false;
-        if (!first_stop) {
-          first_stop = std::make_pair(k, i);
-        }
-      } else {
-        a[i] = *t;
+      if (!fit_to_limits(ik.solutions[k][i], j.min_rad, j.max_rad, current_rad[i])) {
+        stopped_by = "joint " + std::to_string(i + 1) + " (" + j.name + ") would need " +
+                     format_deg(ik.solutions[k][i]) + " deg, outside " + format_deg(j.min_rad) +
+                     ".." + format_deg(j.max_rad) + " deg";
+        break;
       }
     }
-    if (ok && cost(a, current_rad) < best.cost) {
-      best = {a, cost(a, current_rad)};
-    }
-  }
-  if (best.cost < kInf) {
-    return best.angles;
-  }
-  if (stopped_by.empty() && first_stop) {
-    const auto [k, i] = *first_stop;
-    const JointSpec& j = rig.joints[i];
-    stopped_by = "joint " + std::to_string(i + 1) + " (" + j.name + ") would need " +
-                 format_deg(ik.solutions[k][i]) + " deg, outside " + format_deg(j.min_rad) + ".." +
-                 format_deg(j.max_rad) + " deg";
   }
   if (stopped_by.empty()) {
     stopped_by = "the axes of the mechanism (no joint angles give this orientation)";

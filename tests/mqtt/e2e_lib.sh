@@ -43,12 +43,15 @@ free_port() {
   python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
 }
 
-# start_broker [PORT]: a new mosquitto on PORT (default: a free one); its
-# pid in $broker_pid; returns once it accepts connections.
+# start_broker [PORT [LISTENER-LINES]]: a new mosquitto on PORT (default,
+# or empty: a free one), with LISTENER-LINES (e.g. a TLS listener's files)
+# after its listener line; its pid in $broker_pid; returns once it accepts
+# connections.
 start_broker() {
   port=${1:-$(free_port)}
   cat > "$tmp/mosquitto.conf" << CONF
 listener $port 127.0.0.1
+${2:-}
 allow_anonymous false
 password_file $tmp/passwords
 acl_file $tmp/acl

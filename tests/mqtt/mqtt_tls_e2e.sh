@@ -43,23 +43,9 @@ check "openssl made the CA and the broker's certificate" \
   bash -c "openssl verify -CAfile '$tmp/ca.pem' '$tmp/broker.pem' > /dev/null"
 chmod 644 "$tmp"/*.key # mosquitto reads them as its own user
 
-port=$(free_port)
-cat > "$tmp/mosquitto.conf" << CONF
-listener $port 127.0.0.1
-cafile $tmp/ca.pem
+start_broker "" "cafile $tmp/ca.pem
 certfile $tmp/broker.pem
-keyfile $tmp/broker.key
-allow_anonymous false
-password_file $tmp/passwords
-acl_file $tmp/acl
-persistence false
-CONF
-mosquitto -c "$tmp/mosquitto.conf" >> "$tmp/broker.log" 2>&1 &
-pids+=($!)
-until_true broker_accepts || {
-  cat "$tmp/broker.log" >&2
-  exit 1
-}
+keyfile $tmp/broker.key"
 url=mqtts://127.0.0.1:$port
 
 stdbuf -oL mosquitto_sub -h 127.0.0.1 -p "$port" --cafile "$tmp/ca.pem" -u viewer -P viewpw \
